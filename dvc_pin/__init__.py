@@ -1,0 +1,42 @@
+"""dvc_pin: certified collision-free, target-in-view motions for arms with a wrist camera.
+
+Implements dynamic visibility checking (a target stays inside the camera frustum along
+a joint-space motion) and Schwarzer et al.'s dynamic collision checking on one
+bisection engine, over Pinocchio and coal. Units are metres and radians throughout.
+"""
+
+from dvc_pin.certifier import Certificate, Outcome, Witness, certify
+from dvc_pin.errors import (
+    BadParameterError,
+    BadTargetError,
+    BadUrdfError,
+    ConfigurationError,
+    DvcPinError,
+    MissingPackageError,
+    SceneError,
+    UnknownFrameError,
+    UnknownRobotError,
+)
+from dvc_pin.robot import JointAxes, Robot, known_robots, load_robot
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "BadParameterError",
+    "BadTargetError",
+    "BadUrdfError",
+    "Certificate",
+    "ConfigurationError",
+    "DvcPinError",
+    "JointAxes",
+    "MissingPackageError",
+    "Outcome",
+    "Robot",
+    "SceneError",
+    "UnknownFrameError",
+    "UnknownRobotError",
+    "Witness",
+    "certify",
+    "known_robots",
+    "load_robot",
+]

@@ -1,0 +1,255 @@
+"""The one bisection engine behind every certified check (Schwarzer et al.; paper Eq. (1)).
+
+A *provider* turns a joint-space segment into numbers the engine can reason about:
+
+- a *clearance* ``d_c(q)`` for each of its channels ``c`` (a frustum face or the whole
+  frustum for visibility; a pair of geometries for collision), positive when the
+  channel is safe and ``<= 0`` when it is violated, and a true lower bound on the
+  distance the relevant point must travel to violate it;
+- a *bound* ``ℓ_c(q_a, q_b)``: an upper bound on the length of the path the relevant
+  point travels, relative to the thing it must not touch, while the joints move
+  linearly from ``q_a`` to ``q_b``.
+
+Eq. (1): if ``ℓ_c < d_c(q_a) + d_c(q_b)`` the channel cannot be violated on the
+segment. Proof: a violation at ``s*`` needs the point to travel at least
+``d_c(q_a)`` to get there from ``q_a`` and at least ``d_c(q_b)`` to get from there to
+``q_b``, so the whole path would be at least ``d_c(q_a) + d_c(q_b)`` long. With a
+*threshold* ``t`` (a padding to keep), the same argument on ``d_c - t`` gives
+``ℓ_c < d_c(q_a) + d_c(q_b) - 2t``.
+
+When the test fails the segment is split at its midpoint and the channels that failed
+(only those: recursion is per channel) are tested on both halves. A sample whose
+clearance is ``<= t + tolerance`` ends the check: the motion is not certified. As
+halves shrink, every sound bound shrinks with them while ``d_a + d_b - 2t`` stays above
+``2 * tolerance``, so the recursion ends; an evaluation cap ends it too, as *not*
+certified. The engine never answers "certified" unless every channel passed Eq. (1) on
+every piece of a partition of ``[0, 1]``.
+"""
+
+from __future__ import annotations
+
+import enum
+from dataclasses import dataclass
+from typing import Any, Protocol
+
+import numpy as np
+
+from dvc_pin.errors import BadParameterError
+
+__all__ = ["Certificate", "Outcome", "Provider", "TreeNode", "Witness", "certify"]
+
+
+class Provider(Protocol):
+    """What the engine needs from a visibility or collision model."""
+
+    n_channels: int
+
+    def channel_name(self, channel: int) -> str:
+        """A human-readable name of one channel (e.g. ``"link_4 / bin_wall_1"``)."""
+        ...
+
+    def evaluate(self, q: np.ndarray, channels: np.ndarray) -> tuple[np.ndarray, Any]:
+        """Clearances of ``channels`` at ``q`` (same order) and a payload for :meth:`bound`."""
+        ...
+
+    def bound(
+        self,
+        q_a: np.ndarray,
+        payload_a: Any,
+        q_b: np.ndarray,
+        payload_b: Any,
+        channels: np.ndarray,
+    ) -> np.ndarray:
+        """Upper bounds ℓ on the travel of each of ``channels`` along ``[q_a, q_b]``."""
+        ...
+
+
+class Outcome(str, enum.Enum):
+    """How a certification ended."""
+
+    CERTIFIED = "certified"
+    ENDPOINT = "violated at an endpoint"
+    VIOLATION = "violated"
+    MARGIN = "within the threshold"
+    GRAZING = "grazes within tolerance"
+    CAP = "evaluation cap reached"
+
+
+@dataclass(frozen=True)
+class Witness:
+    """Where a check failed: the segment parameter, configuration, channel and clearance."""
+
+    s: float
+    q: np.ndarray
+    channel: int
+    channel_name: str
+    clearance: float
+
+
+@dataclass(frozen=True)
+class TreeNode:
+    """One tested sub-segment ``[s_a, s_b]`` at bisection ``depth``.
+
+    ``certified`` channels passed Eq. (1) there; ``tested`` were looked at.
+    """
+
+    s_a: float
+    s_b: float
+    depth: int
+    tested: int
+    certified: int
+
+
+@dataclass(frozen=True)
+class Certificate:
+    """What :func:`certify` found.
+
+    Attributes:
+        certified: True only if every channel passed Eq. (1) on a partition of [0, 1].
+        outcome: why it ended.
+        evaluations: Eq. (1) tests, one per (sub-segment, channel): the paper's measure.
+        samples: configurations the provider evaluated (each a kinematics call).
+        min_clearance: smallest clearance seen at any sample, over all channels.
+        witness: where it failed (None when certified; for the cap, the sample of
+            smallest clearance on the segment being split).
+        max_depth: deepest bisection level reached.
+        tree: the tested sub-segments, when ``record=True``.
+    """
+
+    certified: bool
+    outcome: Outcome
+    evaluations: int
+    samples: int
+    min_clearance: float
+    witness: Witness | None
+    max_depth: int
+    tree: tuple[TreeNode, ...] | None = None
+
+
+def _failure_outcome(clearance: float, threshold: float) -> Outcome:
+    if clearance <= 0.0:
+        return Outcome.VIOLATION
+    if clearance <= threshold:
+        return Outcome.MARGIN
+    return Outcome.GRAZING
+
+
+def certify(
+    provider: Provider,
+    q_a: np.ndarray,
+    q_b: np.ndarray,
+    *,
+    threshold: float = 0.0,
+    tolerance: float = 1e-6,
+    max_evaluations: int = 1_000_000,
+    channels: np.ndarray | None = None,
+    record: bool = False,
+) -> Certificate:
+    """Certify the linear segment ``q(s) = q_a + s (q_b - q_a)``, ``s`` in [0, 1].
+
+    Args:
+        provider: the clearance and bound model (see :class:`Provider`).
+        q_a, q_b: the segment's endpoints (already validated by the caller).
+        threshold: clearance every channel must keep (padding, margin) [m].
+        tolerance: a sample with clearance ``<= threshold + tolerance`` fails the check;
+            this is what makes the recursion end near a grazing contact. Must be > 0.
+        max_evaluations: the cap on Eq. (1) tests; reaching it returns not certified.
+        channels: indices of the channels to check (default: all).
+        record: keep the tested sub-segments in ``Certificate.tree``.
+
+    Returns:
+        A :class:`Certificate`.
+    """
+    if not (np.isfinite(tolerance) and tolerance > 0):
+        raise BadParameterError(f"tolerance must be a positive number [m], got {tolerance!r}")
+    if not (np.isfinite(threshold) and threshold >= 0):
+        raise BadParameterError(f"threshold must be a non-negative number [m], got {threshold!r}")
+    if int(max_evaluations) < 1:
+        raise BadParameterError(f"max_evaluations must be at least 1, got {max_evaluations!r}")
+    q_a = np.asarray(q_a, dtype=float)
+    q_b = np.asarray(q_b, dtype=float)
+    dq = q_b - q_a
+    if channels is None:
+        channels = np.arange(provider.n_channels)
+    channels = np.asarray(channels, dtype=np.intp)
+    fail_level = threshold + tolerance
+    tree: list[TreeNode] | None = [] if record else None
+    samples = 0
+    evaluations = 0
+    max_depth = 0
+    min_clearance = np.inf
+
+    def failed(s: float, q: np.ndarray, chans: np.ndarray, d: np.ndarray, outcome=None) -> Certificate:
+        k = int(np.argmin(d))
+        channel = int(chans[k])
+        return Certificate(
+            certified=False,
+            outcome=outcome or _failure_outcome(float(d[k]), threshold),
+            evaluations=evaluations,
+            samples=samples,
+            min_clearance=float(min(min_clearance, d[k])),
+            witness=Witness(float(s), q.copy(), channel, provider.channel_name(channel), float(d[k])),
+            max_depth=max_depth,
+            tree=tuple(tree) if tree is not None else None,
+        )
+
+    if channels.size == 0:
+        return Certificate(True, Outcome.CERTIFIED, 0, 0, np.inf, None, 0, () if record else None)
+
+    d_a, pay_a = provider.evaluate(q_a, channels)
+    d_b, pay_b = provider.evaluate(q_b, channels)
+    samples = 2
+    d_a = np.asarray(d_a, dtype=float)
+    d_b = np.asarray(d_b, dtype=float)
+    min_clearance = float(min(d_a.min(), d_b.min()))
+    for s, q, d in ((0.0, q_a, d_a), (1.0, q_b, d_b)):
+        if (d <= fail_level).any():
+            return failed(s, q, channels, d, Outcome.ENDPOINT)
+
+    # Each entry: s_a, s_b, q_a, q_b, payloads, the channels still open and their
+    # clearances at both ends, depth.
+    stack = [(0.0, 1.0, q_a, q_b, pay_a, pay_b, channels, d_a, d_b, 0)]
+    while stack:
+        s0, s1, qa, qb, pa, pb, chans, da, db, depth = stack.pop()
+        max_depth = max(max_depth, depth)
+        ell = np.asarray(provider.bound(qa, pa, qb, pb, chans), dtype=float)
+        evaluations += chans.size
+        open_mask = ~(ell < da + db - 2.0 * threshold)
+        n_open = int(open_mask.sum())
+        if tree is not None:
+            tree.append(TreeNode(s0, s1, depth, int(chans.size), int(chans.size - n_open)))
+        if n_open == 0:
+            continue
+        chans = chans[open_mask]
+        da = da[open_mask]
+        db = db[open_mask]
+        s_mid = 0.5 * (s0 + s1)
+        if evaluations >= max_evaluations or not (s0 < s_mid < s1):
+            # Report the end of this piece that is closest to failing.
+            if da.min() <= db.min():
+                return failed(s0, qa, chans, da, Outcome.CAP)
+            return failed(s1, qb, chans, db, Outcome.CAP)
+        q_mid = q_a + s_mid * dq
+        d_mid, p_mid = provider.evaluate(q_mid, chans)
+        samples += 1
+        d_mid = np.asarray(d_mid, dtype=float)
+        lowest = float(d_mid.min())
+        if lowest < min_clearance:
+            min_clearance = lowest
+        if lowest <= fail_level:
+            max_depth = max(max_depth, depth + 1)
+            return failed(s_mid, q_mid, chans, d_mid)
+        # Push the right half first so the left half (earlier in s) is examined first.
+        stack.append((s_mid, s1, q_mid, qb, p_mid, pb, chans, d_mid, db, depth + 1))
+        stack.append((s0, s_mid, qa, q_mid, pa, p_mid, chans, da, d_mid, depth + 1))
+
+    return Certificate(
+        certified=True,
+        outcome=Outcome.CERTIFIED,
+        evaluations=evaluations,
+        samples=samples,
+        min_clearance=float(min_clearance),
+        witness=None,
+        max_depth=max_depth,
+        tree=tuple(tree) if tree is not None else None,
+    )

@@ -1,0 +1,73 @@
+"""The exceptions dvc_pin raises.
+
+Every error a user can cause is a :class:`DvcPinError`; the subclasses say which
+input was wrong. Messages name the bad value and what would have been accepted.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+
+
+class DvcPinError(Exception):
+    """Base class of every error dvc_pin raises on bad input or a failed call."""
+
+
+class UnknownRobotError(DvcPinError, KeyError):
+    """A robot name that is neither bundled, in example-robot-data, nor a file."""
+
+    def __init__(self, name: str, known: Iterable[str]):
+        self.name = name
+        self.known = tuple(known)
+        super().__init__(
+            f"unknown robot {name!r}: known robots are {', '.join(self.known)}, "
+            "or pass the path of a URDF file"
+        )
+
+    def __str__(self) -> str:  # KeyError would quote the message
+        return str(self.args[0])
+
+
+class UnknownFrameError(DvcPinError, KeyError):
+    """A frame name the robot model does not have."""
+
+    def __init__(self, name: str, frames: Iterable[str]):
+        self.name = name
+        self.frames = tuple(frames)
+        super().__init__(
+            f"unknown frame {name!r}: the model has frames {', '.join(self.frames)}"
+        )
+
+    def __str__(self) -> str:
+        return str(self.args[0])
+
+
+class MissingPackageError(DvcPinError, ImportError):
+    """An optional package needed for this call is not installed."""
+
+    def __init__(self, package: str, purpose: str):
+        self.package = package
+        super().__init__(
+            f"the package {package!r} is needed {purpose} but is not installed: "
+            f"pip install {package}"
+        )
+
+
+class BadUrdfError(DvcPinError, ValueError):
+    """A URDF file that cannot be read, is malformed, or describes an unsupported robot."""
+
+
+class ConfigurationError(DvcPinError, ValueError):
+    """A joint configuration of the wrong shape, not finite, or outside the joint limits."""
+
+
+class BadTargetError(DvcPinError, ValueError):
+    """A 3D target that is not a finite 3-vector, or that a check cannot use."""
+
+
+class BadParameterError(DvcPinError, ValueError):
+    """An option or parameter outside its allowed range."""
+
+
+class SceneError(DvcPinError, ValueError):
+    """A scene file that is malformed or names something that does not exist."""
