@@ -12,11 +12,14 @@ from dvc_pin.errors import (
     BadUrdfError,
     ConfigurationError,
     DvcPinError,
+    IKError,
     MissingPackageError,
+    RoadmapFileError,
     SceneError,
     UnknownFrameError,
     UnknownRobotError,
 )
+from dvc_pin.ik import IKResult, solve_ik
 from dvc_pin.robot import JointAxes, Robot, known_robots, load_robot
 
 __version__ = "0.1.0"
@@ -28,10 +31,13 @@ __all__ = [
     "Certificate",
     "ConfigurationError",
     "DvcPinError",
+    "IKError",
+    "IKResult",
     "JointAxes",
     "MissingPackageError",
     "Outcome",
     "Robot",
+    "RoadmapFileError",
     "SceneError",
     "UnknownFrameError",
     "UnknownRobotError",
@@ -39,4 +45,5 @@ __all__ = [
     "certify",
     "known_robots",
     "load_robot",
+    "solve_ik",
 ]

@@ -71,3 +71,25 @@ class BadParameterError(DvcPinError, ValueError):
 
 class SceneError(DvcPinError, ValueError):
     """A scene file that is malformed or names something that does not exist."""
+
+
+class IKError(DvcPinError, RuntimeError):
+    """Inverse kinematics did not reach the requested pose within the tolerances.
+
+    Attributes:
+        position_error: the best residual distance reached [m].
+        rotation_error: the best residual rotation angle reached [rad].
+        attempts: how many initial configurations were tried.
+    """
+
+    def __init__(
+        self, message: str, *, position_error: float, rotation_error: float, attempts: int
+    ):
+        self.position_error = float(position_error)
+        self.rotation_error = float(rotation_error)
+        self.attempts = int(attempts)
+        super().__init__(message)
+
+
+class RoadmapFileError(DvcPinError, ValueError):
+    """A saved roadmap that is truncated, corrupt, or built for another robot, scene or setup."""

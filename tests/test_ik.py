@@ -1,0 +1,87 @@
+"""solve_ik: reaches reachable poses to 1e-6 m / 1e-6 rad within the limits, reports the rest."""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from dvc_pin import IKError, IKResult, solve_ik
+from dvc_pin.errors import BadParameterError, ConfigurationError, DvcPinError, UnknownFrameError
+
+
+def _pose_error(robot, q, frame, target):
+    """Independent check of the residual: FK of the returned q against the target."""
+    pose = robot.fk(q, frame)
+    position = np.linalg.norm(pose.translation - target.translation)
+    rotation = np.linalg.norm(pin.log3(pose.rotation.T @ target.rotation))
+    return position, rotation
+
+
+@pytest.mark.parametrize("name", ["irb6600", "ur5"])
+def test_reaches_random_reachable_poses(name, request):
+    robot = request.getfixturevalue(name)
+    rng = np.random.default_rng(7)
+    for _ in range(15):
+        q_true = robot.random_configuration(rng)
+        target = robot.fk(q_true, "tool0")
+        q_init = np.clip(q_true + rng.normal(0.0, 0.4, robot.nq), robot.lower, robot.upper)
+        result = solve_ik(robot, "tool0", target, q_init, restarts=5, seed=3)
+        assert isinstance(result, IKResult)
+        position, rotation = _pose_error(robot, result.q, "tool0", target)
+        assert position <= 1e-6 and rotation <= 1e-6
+        assert result.position_error <= 1e-6 and result.rotation_error <= 1e-6
+        assert np.all(result.q >= robot.lower) and np.all(result.q <= robot.upper)
+
+
+@pytest.mark.parametrize("name", ["irb6600", "ur5"])
+def test_restarts_find_a_pose_far_from_the_initial_guess(name, request):
+    robot = request.getfixturevalue(name)
+    rng = np.random.default_rng(11)
+    q_true = robot.random_configuration(rng)
+    target = robot.fk(q_true, "tool0")
+    result = solve_ik(robot, "tool0", target, robot.random_configuration(rng), restarts=20, seed=0)
+    position, rotation = _pose_error(robot, result.q, "tool0", target)
+    assert position <= 1e-6 and rotation <= 1e-6
+
+
+@pytest.mark.parametrize("name", ["irb6600", "ur5"])
+def test_unreachable_pose_raises_with_the_residual(name, request):
+    robot = request.getfixturevalue(name)
+    far = pin.SE3(np.eye(3), np.array([6.0, 0.0, 1.0]))  # beyond either arm's reach
+    with pytest.raises(IKError) as info:
+        solve_ik(robot, "tool0", far, np.zeros(robot.nq), restarts=3)
+    err = info.value
+    assert isinstance(err, DvcPinError)
+    assert err.position_error > 1.0
+    assert err.attempts == 4
+    assert "residual" in str(err) and "m" in str(err)
+
+
+def test_pose_reachable_only_outside_the_limits_is_refused(irb6600):
+    # The same pose as q with joint_3 beyond its upper limit: within the limits the arm
+    # cannot fold that way, so the solver must fail rather than return q outside the box.
+    q = np.array([0.0, 0.2, 1.0472, 0.0, 0.5, 0.0])
+    target = irb6600.fk(np.array([0.0, 0.2, 1.55, 0.0, 0.5, 0.0]), "tool0")  # fk does not clip
+    # With the true limit (1.0472) the solution may only be an elbow-down one or none.
+    try:
+        result = solve_ik(irb6600, "tool0", target, q, restarts=10)
+    except IKError:
+        return
+    assert result.q[2] <= irb6600.upper[2]
+    position, rotation = _pose_error(irb6600, result.q, "tool0", target)
+    assert position <= 1e-6 and rotation <= 1e-6
+
+
+def test_bad_input(irb6600):
+    pose = irb6600.fk(np.zeros(6), "tool0")
+    with pytest.raises(UnknownFrameError):
+        solve_ik(irb6600, "no_such_frame", pose, np.zeros(6))
+    with pytest.raises(ConfigurationError):
+        solve_ik(irb6600, "tool0", pose, np.zeros(5))
+    with pytest.raises(BadParameterError):
+        solve_ik(irb6600, "tool0", np.eye(4), np.zeros(6))
+    with pytest.raises(BadParameterError):
+        solve_ik(irb6600, "tool0", pose, np.zeros(6), position_tolerance=0.0)
+    with pytest.raises(BadParameterError):
+        solve_ik(irb6600, "tool0", pose, np.zeros(6), restarts=-1)
