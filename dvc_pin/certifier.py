@@ -149,7 +149,8 @@ def certify(
 
     Args:
         provider: the clearance and bound model (see :class:`Provider`).
-        q_a, q_b: the segment's endpoints (already validated by the caller).
+        q_a: the segment's start (already validated by the caller).
+        q_b: the segment's end.
         threshold: clearance every channel must keep (padding, margin) [m].
         tolerance: a sample with clearance ``<= threshold + tolerance`` fails the check;
             this is what makes the recursion end near a grazing contact. Must be > 0.

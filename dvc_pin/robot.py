@@ -1,7 +1,7 @@
 """Robots: loading a URDF into Pinocchio, checking configurations, kinematics.
 
 A :class:`Robot` wraps a Pinocchio ``Model`` with its collision and visual
-``GeometryModel``\\ s. Every configuration handed to it is checked (shape, finite,
+``GeometryModel`` objects. Every configuration handed to it is checked (shape, finite,
 and, where the call needs it, within the joint limits) so that a mistake is
 reported as a :class:`~dvc_pin.errors.ConfigurationError` naming the joint, not as
 a C++ exception or a silently wrong pose.
@@ -88,7 +88,7 @@ class Robot:
     - ``name``: the robot's name; ``urdf_path``: the file it came from;
       ``srdf_path``: the SRDF listing pairs to ignore for self-collision, or None.
     - ``model``, ``data``: Pinocchio's ``Model`` and a ``Data`` for it.
-    - ``collision_model``, ``visual_model``: Pinocchio ``GeometryModel``\\ s.
+    - ``collision_model``, ``visual_model``: Pinocchio ``GeometryModel`` objects.
     - ``nq``: number of joints; ``lower``, ``upper``: position limits [rad or m];
       ``velocity_limit``: [rad/s or m/s]; ``joint_names``.
     """

@@ -56,7 +56,7 @@ def _poe_tool0(q):
     M[:3, :3] = Rotation.from_euler("xyz", [0, np.pi / 2, 0]).as_matrix()
     M[:3, 3] = points[-1]
     T = np.eye(4)
-    for (_, _, axis, *_), point, theta in zip(TABLE, points, q):
+    for (_, _, axis, *_), point, theta in zip(TABLE, points, q, strict=True):
         T = T @ _exp_twist(axis, point, theta)
     return T @ M
 
