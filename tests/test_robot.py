@@ -184,3 +184,16 @@ def test_a_valid_urdf_file_loads(tmp_path):
     path.write_text(_TWO_LINKS.format(kind="revolute", limit=limit, geometry=geometry))
     robot = dvc_pin.load_robot(path)
     assert robot.nq == 1 and robot.name == "ok" and robot.collision_model.ngeoms == 1
+
+
+def test_missing_example_robot_data_names_the_package(monkeypatch):
+    from dvc_pin import _resources
+    from dvc_pin.errors import MissingPackageError
+
+    _resources.example_robot_data_share.cache_clear()
+    monkeypatch.setattr("sys.path", [p for p in __import__("sys").path if "site-packages" not in p])
+    try:
+        with pytest.raises(MissingPackageError, match="example-robot-data"):
+            dvc_pin.load_robot("ur5")
+    finally:
+        _resources.example_robot_data_share.cache_clear()
