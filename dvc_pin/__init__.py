@@ -5,6 +5,7 @@ a joint-space motion) and Schwarzer et al.'s dynamic collision checking on one
 bisection engine, over Pinocchio and coal. Units are metres and radians throughout.
 """
 
+from dvc_pin.camera import Frustum, PinholeCamera
 from dvc_pin.certifier import Certificate, Outcome, Witness, certify
 from dvc_pin.errors import (
     BadParameterError,
@@ -20,7 +21,9 @@ from dvc_pin.errors import (
     UnknownRobotError,
 )
 from dvc_pin.ik import IKResult, solve_ik
+from dvc_pin.paper import PaperExperiment, paper_experiments
 from dvc_pin.robot import JointAxes, Robot, known_robots, load_robot
+from dvc_pin.visibility import PathVisibilityResult, VisibilityChecker, VisibilityResult
 
 __version__ = "0.1.0"
 
@@ -31,19 +34,26 @@ __all__ = [
     "Certificate",
     "ConfigurationError",
     "DvcPinError",
+    "Frustum",
     "IKError",
     "IKResult",
     "JointAxes",
     "MissingPackageError",
     "Outcome",
-    "Robot",
+    "PaperExperiment",
+    "PathVisibilityResult",
+    "PinholeCamera",
     "RoadmapFileError",
+    "Robot",
     "SceneError",
     "UnknownFrameError",
     "UnknownRobotError",
+    "VisibilityChecker",
+    "VisibilityResult",
     "Witness",
     "certify",
     "known_robots",
     "load_robot",
+    "paper_experiments",
     "solve_ik",
 ]
