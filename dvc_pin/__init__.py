@@ -22,6 +22,7 @@ from dvc_pin.errors import (
 )
 from dvc_pin.ik import IKResult, solve_ik
 from dvc_pin.paper import PaperExperiment, paper_experiments
+from dvc_pin.roadmap import BuildStats, PlanResult, Roadmap
 from dvc_pin.robot import JointAxes, Robot, known_robots, load_robot
 from dvc_pin.visibility import PathVisibilityResult, VisibilityChecker, VisibilityResult
 
@@ -31,6 +32,7 @@ __all__ = [
     "BadParameterError",
     "BadTargetError",
     "BadUrdfError",
+    "BuildStats",
     "Certificate",
     "ConfigurationError",
     "DvcPinError",
@@ -43,6 +45,8 @@ __all__ = [
     "PaperExperiment",
     "PathVisibilityResult",
     "PinholeCamera",
+    "PlanResult",
+    "Roadmap",
     "RoadmapFileError",
     "Robot",
     "SceneError",
