@@ -121,7 +121,8 @@ def paper_radii(robot: Robot, chain: CameraChain, target) -> tuple[np.ndarray, n
     Returns:
         ``(r, D)``, both ``(m,)``: ``r_i = D_i`` for a revolute joint and 1 for a
         prismatic one (its field ``z_i`` has unit length), so Eq. (4) reads
-        ``ℓ <= Σ r_i |Δq_i|``; ``D`` is the chain bound on ``|P - o_i|``.
+        ``ℓ <= Σ r_i |Δq_i|``; ``D`` bounds ``dist(P, axis_i)`` and, for ``i > 1``,
+        ``|P - o_i|``.
     """
     model = robot.model
     data = model.createData()

@@ -42,6 +42,8 @@ from dvc_pin.robot import Robot
 
 __all__ = ["PathVisibilityResult", "VisibilityChecker", "VisibilityResult"]
 
+_ONE = np.zeros(1, dtype=np.intp)
+
 _REASONS = {
     Outcome.CERTIFIED: "stays in view",
     Outcome.ENDPOINT: "outside at an endpoint",
@@ -352,6 +354,19 @@ class VisibilityChecker:
     # ------------------------------------------------------------ checks
     def _provider(self, target: np.ndarray) -> _Provider:
         return _Provider(self, target)
+
+    def motion_bound(self, q_a, q_b, target) -> float:
+        """The bound ℓ(q_a, q_b) this checker uses for a whole segment [m].
+
+        An upper bound on the target's arc length in the camera frame along the
+        segment (see :mod:`dvc_pin.bounds`).
+        """
+        q_a = self.robot.check_q(q_a, within_limits=True, name="q_a")
+        q_b = self.robot.check_q(q_b, within_limits=True, name="q_b")
+        provider = self._provider(self._check_target(target))
+        _, pa = provider.evaluate(q_a, _ONE)
+        _, pb = provider.evaluate(q_b, _ONE)
+        return float(provider.bound(q_a, pa, q_b, pb, _ONE)[0])
 
     def check(self, q_start, q_end, target, *, record: bool = False) -> VisibilityResult:
         """Certify that ``target`` stays in view along ``q_start → q_end`` (Eq. (1), bisection).
