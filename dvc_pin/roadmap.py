@@ -205,7 +205,9 @@ class EdgeVerdict:
     Attributes:
         u, v: roadmap vertex ids (``Roadmap.START``/``Roadmap.GOAL`` for the query's ends),
             in the direction travelled.
-        kind: ``"visibility"`` or ``"collision"``.
+        kind: ``"visibility"``, ``"collision"`` (a lazy edge certified on use) or
+            ``"connect"`` (an edge joining the start or goal, certified collision-free
+            when they are connected to an eager roadmap).
         passed: certified.
         evaluations: Eq. (1) tests spent.
         reason: the checker's reason when it failed, else ``""``.
@@ -272,6 +274,8 @@ def _sample_joints(robot, scene, rng, n, tool_frame):
     """Uniform joint samples whose tool lies in the sampling volume: (candidates, drawn)."""
     frame_id = robot.frame_id(tool_frame)
     q = rng.uniform(robot.lower, robot.upper, size=(n, robot.nq))
+    if getattr(scene, "sampling_volume", None) is None:
+        return q, n  # no volume: the whole joint box
     keep = np.array([scene.sampling_volume.contains(_tool_position(robot, frame_id, qi)) for qi in q])
     return q[keep], n
 
@@ -282,6 +286,8 @@ def _sample_poses(robot, scene, rng, n, tool_frame):
 
     from dvc_pin.ik import solve_ik
 
+    if getattr(scene, "sampling_volume", None) is None:
+        raise BadParameterError("the 'poses' sampler needs a scene with a sampling_volume")
     positions = scene.sampling_volume.sample(rng, n)
     found = []
     for p in positions:
@@ -408,6 +414,7 @@ class Roadmap:
         executor: cf.Executor | None = None,
         progress: bool = True,
         max_samples: int | None = None,
+        workers: int | None = None,
     ) -> Roadmap:
         """Sample vertices, connect k nearest neighbours, certify edges.
 
@@ -432,6 +439,8 @@ class Roadmap:
             progress: show a tqdm progress bar while checking edges.
             max_samples: give up after drawing this many candidates (default
                 ``max(1000 * n_vertices, 10**6)``).
+            workers: processes of the default pool (default ``os.cpu_count()``; 1 checks
+                in this process). Ignored when ``executor`` is given.
 
         Returns:
             The roadmap.
@@ -505,13 +514,17 @@ class Roadmap:
 
         # 3. edges
         weights = np.linalg.norm(V[pairs[:, 0]] - V[pairs[:, 1]], axis=1)
-        workers = 0
         if lazy:
+            workers = 0
             verdicts = np.zeros((len(pairs), 4))
             verdicts[:, 0] = 1.0
             verdicts[:, 3] = np.nan
         else:
-            verdicts, workers = _check_all(collision_checker, V, pairs, executor, progress)
+            if workers is not None and int(workers) < 1:
+                raise BadParameterError(f"workers must be at least 1, got {workers!r}")
+            verdicts, workers = _check_all(
+                collision_checker, V, pairs, executor, progress, workers
+            )
         t3 = time.perf_counter()
 
         graph = nx.Graph()
@@ -778,13 +791,13 @@ class Roadmap:
         def q_node(n: int) -> np.ndarray:
             return q_of[n] if n < 0 else self.vertices[n]
 
-        def certify_collision(u: int, v: int) -> bool:
+        def certify_collision(u: int, v: int, kind: str = "collision") -> bool:
             t = time.perf_counter()
             result = checker.check(q_node(u), q_node(v))
             timings["collision"] += time.perf_counter() - t
             ok = bool(result.collision_free)
             query_collision[key(u, v)] = result
-            checked.append(EdgeVerdict(u, v, "collision", ok, int(getattr(result, "evaluations", 0)),
+            checked.append(EdgeVerdict(u, v, kind, ok, int(getattr(result, "evaluations", 0)),
                                        "" if ok else str(getattr(result, "reason", ""))))
             return ok
 
@@ -798,7 +811,7 @@ class Roadmap:
                     if self.lazy:
                         ok, certified = True, False
                     else:
-                        ok, certified = certify_collision(end, n), True
+                        ok, certified = certify_collision(end, n, "connect"), True
                     if ok:
                         w = float(np.linalg.norm(q_of[end] - self.vertices[n]))
                         graph.add_edge(end, n, weight=w, certified=certified, evaluations=0,
@@ -918,7 +931,7 @@ class Roadmap:
         )
 
 
-def _check_all(checker, V: np.ndarray, pairs: np.ndarray, executor, progress: bool):
+def _check_all(checker, V: np.ndarray, pairs: np.ndarray, executor, progress: bool, workers=None):
     """Certify every candidate edge; rows in edge order. Returns (verdicts, workers)."""
     n = len(pairs)
     verdicts = np.zeros((n, 4))
@@ -927,7 +940,7 @@ def _check_all(checker, V: np.ndarray, pairs: np.ndarray, executor, progress: bo
     chunks = [(s, min(s + _CHUNK, n)) for s in range(0, n, _CHUNK)]
     own_pool = executor is None
     if own_pool:
-        workers = os.cpu_count() or 1
+        workers = int(workers or os.cpu_count() or 1)
         if workers > 1:
             executor = cf.ProcessPoolExecutor(
                 max_workers=workers, initializer=_init_worker, initargs=(checker,)

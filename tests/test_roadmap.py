@@ -104,7 +104,7 @@ def test_paper_scheme_dead_ends_where_restart_succeeds(irb6600):
     np.testing.assert_allclose(restart.waypoints, [q_s, q_b, q_g])
     assert restart.dijkstra_calls == 2 and restart.edges_rejected == 1
     # four connection edges certified collision-free, then S-A, A-G (fails), S-B, B-G
-    assert [v.kind for v in restart.checked] == ["collision"] * 4 + ["visibility"] * 4
+    assert [v.kind for v in restart.checked] == ["connect"] * 4 + ["visibility"] * 4
     assert [v.passed for v in restart.checked][4:] == [True, False, True, True]
     # the temporary start/goal vertices are gone again
     assert set(roadmap.graph.nodes) == {0, 1}
