@@ -1,0 +1,237 @@
+"""The meshcat viewer: geometry it draws, what it accepts, what it refuses.
+
+These tests start meshcat servers (one subprocess per Viewer, on localhost) but no
+browser; tests/test_browser.py looks at the pages in headless Chromium.
+"""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from dataclasses import dataclass
+from typing import Any
+
+import coal
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from dvc_pin.camera import PinholeCamera
+from dvc_pin.errors import BadParameterError, BadTargetError, ConfigurationError, UnknownFrameError
+from dvc_pin.viz import Viewer, _outward, frustum_corners
+
+
+@dataclass(frozen=True)
+class Box:
+    """An obstacle in the shape the viewer accepts (the Scene's Obstacle has these fields)."""
+
+    name: str
+    kind: str
+    size: dict
+    placement: pin.SE3
+    geometry: Any = None
+    color: tuple = (0.25, 0.45, 0.75, 1.0)
+
+
+def _scene_tree(viewer: Viewer) -> str:
+    """The page the server would serve as a static file: every command, inlined."""
+    return viewer.visualizer.static_html()
+
+
+@pytest.fixture
+def irb_viewer(irb6600):
+    viewer = Viewer(irb6600, camera=PinholeCamera.paper())
+    yield viewer
+    viewer.close()
+
+
+# ------------------------------------------------------------------ geometry
+def test_frustum_corners_lie_on_the_image_corners_at_the_depth():
+    camera = PinholeCamera.paper()
+    corners = frustum_corners(camera, 2.0)
+    np.testing.assert_allclose(corners[:, 2], 2.0)
+    pixels = np.array([camera.project(c) for c in corners])
+    x0, x1, y0, y1 = camera.image_bounds
+    assert {tuple(np.round(p, 6)) for p in pixels} == {(x, y) for x in (x0, x1) for y in (y0, y1)}
+    # ordered around the optical axis: consecutive corners differ in one image coordinate
+    for a, b in zip(pixels, np.roll(pixels, -1, axis=0), strict=True):
+        assert np.sum(~np.isclose(a, b)) == 1
+
+
+def test_frustum_corners_are_on_the_frustum_boundary():
+    camera = PinholeCamera.paper(margin_px=10.0)
+    for corner in frustum_corners(camera, 0.7):
+        assert abs(camera.frustum.clearance(corner)) < 1e-9
+        assert camera.frustum.clearance(0.5 * corner + 0.5 * np.array([0, 0, 0.7])) > 0
+
+
+def test_frustum_depth_must_be_positive():
+    with pytest.raises(BadParameterError, match="depth"):
+        frustum_corners(PinholeCamera.paper(), 0.0)
+
+
+def test_outward_winding_of_a_tetrahedron():
+    vertices = np.array([[0.0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1]])
+    faces = _outward(vertices, [[0, 1, 2], [0, 2, 3], [0, 3, 1], [1, 2, 3]])
+    centre = vertices.mean(axis=0)
+    for a, b, c in faces:
+        normal = np.cross(vertices[b] - vertices[a], vertices[c] - vertices[a])
+        assert normal @ (vertices[a] - centre) > 0
+
+
+# ---------------------------------------------------------------- the viewer
+def test_viewer_draws_robot_frustum_target_and_sight_line(irb_viewer, irb6600):
+    q = np.array([0.0, 0.3, 0.2, 0.0, 0.9, 0.0])
+    irb_viewer.show(q)
+    irb_viewer.show_target([1.9, 0.1, 0.2])
+    depth = irb_viewer.show_frustum()
+    # default depth: just past the target along the optical axis
+    z = irb6600.fk(q, "tool0").actInv(np.array([1.9, 0.1, 0.2]))[2]
+    assert z < depth < 1.1 * z + 0.06
+    page = _scene_tree(irb_viewer)
+    assert "MeshCat.Viewer" in page and "handle_command" in page
+    assert irb_viewer.url.startswith("http://127.0.0.1:")
+
+
+def test_viewer_draws_obstacles_from_coal_geometry_or_from_size(irb6600):
+    obstacles = [
+        Box("bin/floor", "box", {"size": (1.0, 0.8, 0.03)}, pin.SE3(np.eye(3), np.array([1.8, 0, 0.015])),
+            coal.Box(1.0, 0.8, 0.03)),
+        Box("post", "cylinder", {"radius": 0.1, "length": 1.0}, pin.SE3.Identity()),
+        Box("ball", "sphere", {"radius": 0.1}, pin.SE3.Identity()),
+        Box("pill", "capsule", {"radius": 0.1, "length": 0.4}, pin.SE3.Identity()),
+        Box("floor", "halfspace", {"normal": (0, 0, 1), "offset": 0.0}, pin.SE3.Identity(),
+            coal.Halfspace(np.array([0.0, 0, 1]), 0.0), (0.8, 0.8, 0.8, 1.0)),
+    ]
+
+    class Scene:
+        pass
+
+    scene = Scene()
+    scene.obstacles = obstacles
+    with Viewer(irb6600, scene) as viewer:
+        viewer.show_obstacles([Box("lid", "box", {"size": (0.3, 0.3, 0.01)}, pin.SE3.Identity())])
+        with pytest.raises(BadParameterError, match="kind"):
+            viewer.show_obstacles([Box("blob", "mesh", {}, pin.SE3.Identity())])
+
+
+def test_viewer_with_the_bin_picking_scene():
+    scene_module = pytest.importorskip("dvc_pin.scene")
+    scene = scene_module.load_scene("bin_picking")
+    with Viewer(scene.robot, scene, PinholeCamera.paper()) as viewer:
+        assert viewer.camera_frame == scene.camera_frame
+        np.testing.assert_allclose(viewer.q, scene.configurations["start"])
+        viewer.show_target(scene.targets["pick"])
+        viewer.show_frustum()
+
+
+@pytest.mark.parametrize("name", ["ur5", "panda"])
+def test_viewer_works_for_example_robot_data_arms(request, name):
+    robot = request.getfixturevalue(name)
+    for geometry in ("visual", "collision"):
+        with Viewer(robot, camera=PinholeCamera.paper(), geometry=geometry) as viewer:
+            q = robot.random_configuration(np.random.default_rng(0))
+            viewer.show(q)
+            p = robot.fk(q, viewer.camera_frame).act(np.array([0.0, 0.0, 0.5]))
+            viewer.show_target(p)
+            assert viewer.show_frustum() == pytest.approx(0.55)
+            frames = viewer.animate_path(np.vstack([q, robot.random_configuration(
+                np.random.default_rng(1))]), fps=10, seconds_per_segment=0.5)
+            assert frames == 6
+
+
+def test_animate_path_marks_failed_segments(irb_viewer, irb6600, tmp_path):
+    waypoints = np.array([[0, 0, 0, 0, 0, 0], [0.2, 0.3, 0, 0, 0.5, 0], [0.4, 0.3, -0.2, 0, 0.5, 0.2]])
+    frames = irb_viewer.animate_path(
+        waypoints, target=[3.0, 0.0, 1.5], visibility=[True, False], fps=10, seconds_per_segment=1.0
+    )
+    assert frames == 2 * 10 + 1
+    page = irb_viewer.save_html(tmp_path / "sub" / "path.html").read_text()
+    # one command per drawn node, and the animation (msgpack-encoded, so count commands)
+    assert page.count("handle_command_bytearray") > 10
+    with pytest.raises(BadParameterError, match="one verdict per segment"):
+        irb_viewer.animate_path(waypoints, visibility=[True])
+
+
+def test_animate_path_accepts_result_objects(irb_viewer):
+    @dataclass
+    class Result:
+        visible: bool
+
+    @dataclass
+    class Path:
+        segments: tuple
+
+    waypoints = np.zeros((3, 6))
+    waypoints[1, 0] = waypoints[2, 0] = 0.1
+    waypoints[2, 1] = 0.1
+    failed = Viewer._segment_failed(Path((Result(True), Result(False))), 2)
+    assert failed.tolist() == [False, True]
+    irb_viewer.animate_path(waypoints, [3, 0, 1.5], [Result(True), Result(True)], fps=5)
+
+
+def test_roadmap_points_are_tool_positions(irb_viewer, irb6600):
+    import networkx as nx
+
+    rng = np.random.default_rng(3)
+    vertices = np.array([irb6600.random_configuration(rng) for _ in range(20)])
+
+    class Roadmap:
+        pass
+
+    roadmap = Roadmap()
+    roadmap.vertices = vertices
+    roadmap.graph = nx.path_graph(20)
+    assert irb_viewer.show_roadmap(roadmap, edges=True) == 19
+    assert irb_viewer.show_roadmap(vertices) == 0
+    positions = irb_viewer.tool_positions(vertices)
+    for q, p in zip(vertices, positions, strict=True):
+        np.testing.assert_allclose(p, irb6600.fk(q, "tool0").translation, atol=1e-12)
+
+
+def test_viewer_refuses_bad_input(irb_viewer, irb6600):
+    with pytest.raises(BadTargetError):
+        irb_viewer.show_target([1.0, 2.0])
+    with pytest.raises(ConfigurationError):
+        irb_viewer.show(np.zeros(5))
+    with pytest.raises(BadParameterError, match="waypoints"):
+        irb_viewer.animate_path(np.zeros((1, 6)))
+    with pytest.raises(BadParameterError, match="geometry"):
+        Viewer(irb6600, geometry="wireframe")
+    with pytest.raises(UnknownFrameError):
+        Viewer(irb6600, camera_frame="no_such_frame")
+    with pytest.raises(BadParameterError, match="corner_directions"):
+        Viewer(irb6600, camera=object())
+
+
+def test_frustum_needs_a_camera(irb6600):
+    with Viewer(irb6600) as viewer, pytest.raises(BadParameterError, match="camera"):
+        viewer.show_frustum()
+
+
+def test_jupyter_cells(irb_viewer):
+    assert irb_viewer.url in irb_viewer.jupyter_cell().data
+    assert "srcdoc" in irb_viewer.static_cell().data
+
+
+def test_close_stops_the_server(irb6600):
+    viewer = Viewer(irb6600)
+    proc = viewer.visualizer.window.server_proc
+    viewer.close()
+    assert proc.poll() is not None
+
+
+# ----------------------------------------------------------------- coupling
+def test_planning_and_checking_never_import_the_viewer():
+    """Importing dvc_pin, every module but viz, and the CLI loads neither viz nor meshcat."""
+    code = (
+        "import importlib, json, pkgutil, sys, dvc_pin, dvc_pin.cli\n"
+        "names = [m.name for m in pkgutil.iter_modules(dvc_pin.__path__)\n"
+        "         if m.name not in ('viz', '__main__')]\n"
+        "for name in names: importlib.import_module('dvc_pin.' + name)\n"
+        "dvc_pin.cli.build_parser()\n"
+        "print(json.dumps([m for m in sys.modules if m.startswith('meshcat') or m == 'dvc_pin.viz']))"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert json.loads(out.stdout.strip().splitlines()[-1]) == []
