@@ -215,7 +215,7 @@ class Viewer:
         self._viz.displayVisuals(geometry == "visual")
         self._background()
         reach = float(np.linalg.norm(self._robot_points(self._neutral()), axis=1).max())
-        self._floor_half = max(2.0, 1.5 * reach)
+        self._floor_half = max(2.0, 2.5 * reach)
         self._floor_grid(self._floor_half)
 
         self.q = self._neutral()

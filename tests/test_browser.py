@@ -1,0 +1,188 @@
+"""The viewer in a real browser: headless Chromium screenshots of the live and the saved page.
+
+A meshcat server serves the bin-picking cell (the IRB6600, the bin, the camera frustum
+and the target); Chromium renders it with its software WebGL (SwiftShader) and writes
+a screenshot; the test counts the pixels of each object's colour. Then the same for the
+static page written by ``Viewer.save_html``, opened from disk. The screenshots are kept
+in ``out/screenshots/`` (or ``$DVC_PIN_SCREENSHOTS``) for a person to look at.
+
+Chromium comes from Debian's ``chromium`` package (``.ci/run`` installs it); where it is
+missing the tests are skipped with a message saying so.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import subprocess
+from pathlib import Path
+
+import numpy as np
+import pytest
+from PIL import Image
+
+from dvc_pin.camera import PinholeCamera
+from dvc_pin.viz import Viewer
+
+pytestmark = pytest.mark.browser
+
+SHOTS = Path(os.environ.get("DVC_PIN_SCREENSHOTS", Path(__file__).parent.parent / "out" / "screenshots"))
+BROWSERS = ("chromium", "chromium-browser", "google-chrome", "google-chrome-stable")
+
+# Hue ranges [deg] and minimum saturation of each object's colour, as rendered.
+COLOURS = {
+    "robot": ((15.0, 35.0), 0.6),  # ABB orange (1.0, 0.43, 0.0)
+    "bin": ((205.0, 228.0), 0.4),  # the scene's steel blue (0.25, 0.45, 0.75)
+    "frustum": ((44.0, 60.0), 0.2),  # translucent yellow over the floor
+    "target": ((285.0, 315.0), 0.5),  # magenta
+}
+
+
+def _chromium() -> str:
+    for name in BROWSERS:
+        path = shutil.which(name)
+        if path:
+            return path
+    pytest.skip(
+        "no Chromium found (looked for " + ", ".join(BROWSERS) + "): install Debian's "
+        "'chromium' package (apt-get install chromium) to run the browser tests; CI does"
+    )
+
+
+def screenshot(url: str, png: Path, tmp_path: Path, size=(1280, 800)) -> np.ndarray:
+    """Render ``url`` in headless Chromium and return the screenshot as (H, W, 3) floats."""
+    png.parent.mkdir(parents=True, exist_ok=True)
+    if png.exists():
+        png.unlink()
+    profile = tmp_path / f"profile-{png.stem}"
+    command = [
+        _chromium(), "--headless", "--no-sandbox", "--use-angle=swiftshader",
+        "--enable-unsafe-swiftshader", "--disable-background-networking",
+        "--disable-component-update", "--no-first-run", "--disable-gpu-sandbox",
+        f"--user-data-dir={profile}", f"--screenshot={png}",
+        f"--window-size={size[0]},{size[1]}", "--virtual-time-budget=8000", url,
+    ]
+    result = subprocess.run(command, capture_output=True, text=True, timeout=180)
+    assert png.is_file(), f"Chromium wrote no screenshot (exit {result.returncode}):\n{result.stderr[-3000:]}"
+    return np.asarray(Image.open(png).convert("RGB"), dtype=float) / 255.0
+
+
+def hsv(image: np.ndarray):
+    """Hue [deg], saturation and value of every pixel."""
+    r, g, b = image[..., 0], image[..., 1], image[..., 2]
+    high, low = image.max(axis=-1), image.min(axis=-1)
+    chroma = high - low
+    safe = np.where(chroma > 0, chroma, 1.0)
+    hue = np.select(
+        [high == r, high == g],
+        [((g - b) / safe) % 6.0, (b - r) / safe + 2.0],
+        (r - g) / safe + 4.0,
+    ) * 60.0
+    hue = np.where(chroma > 0, hue, -1.0)
+    saturation = np.where(high > 0, chroma / np.where(high > 0, high, 1.0), 0.0)
+    return hue, saturation, high
+
+
+def colour_counts(image: np.ndarray) -> dict[str, int]:
+    """How many pixels of each object's colour the image has."""
+    hue, saturation, value = hsv(image)
+    counts = {}
+    for name, ((h0, h1), s_min) in COLOURS.items():
+        mask = (hue >= h0) & (hue <= h1) & (saturation >= s_min) & (value >= 0.2)
+        counts[name] = int(mask.sum())
+    return counts
+
+
+def _bin_picking_viewer() -> Viewer:
+    try:
+        from dvc_pin.scene import load_scene
+    except ImportError:  # before the scene module lands: a bin from primitives
+        return _primitive_bin_viewer()
+    scene = load_scene("bin_picking")
+    viewer = Viewer(scene.robot, scene, PinholeCamera.paper())
+    viewer.show(scene.configurations["start"])
+    viewer.show_target(scene.targets["pick"])
+    viewer.show_frustum()
+    viewer.frame_all()
+    return viewer
+
+
+def _primitive_bin_viewer() -> Viewer:  # pragma: no cover - only without dvc_pin.scene
+    from dataclasses import dataclass
+
+    import coal
+    import pinocchio as pin
+
+    from dvc_pin import load_robot
+
+    @dataclass
+    class Obstacle:
+        name: str
+        kind: str
+        size: dict
+        placement: pin.SE3
+        geometry: object
+        color: tuple = (0.25, 0.45, 0.75, 1.0)
+
+    class Scene:
+        obstacles = [
+            Obstacle(f"bin/{n}", "box", {"size": s}, pin.SE3(np.eye(3), np.array(c)), coal.Box(*s))
+            for n, s, c in (
+                ("floor", (1.0, 0.96, 0.03), (1.8, 0, 0.015)),
+                ("wall_x-", (0.03, 0.96, 0.53), (1.315, 0, 0.265)),
+                ("wall_x+", (0.03, 0.96, 0.53), (2.285, 0, 0.265)),
+                ("wall_y-", (1.0, 0.03, 0.53), (1.8, -0.465, 0.265)),
+                ("wall_y+", (1.0, 0.03, 0.53), (1.8, 0.465, 0.265)),
+            )
+        ]
+
+    viewer = Viewer(load_robot("irb6600"), Scene(), PinholeCamera.paper())
+    viewer.show([0.0, 0.30747, -0.04377, 0.0, 1.30709, 0.0])
+    viewer.show_target([1.8, 0.1, 0.15])
+    viewer.show_frustum()
+    viewer.frame_all()
+    return viewer
+
+
+def _assert_cell_drawn(image: np.ndarray, where: str) -> None:
+    counts = colour_counts(image)
+    total = image.shape[0] * image.shape[1]
+    # big objects: thousands of pixels at 1280 x 800; the target is a 4 cm sphere
+    assert counts["robot"] > 0.02 * total, f"{where}: the robot is not drawn ({counts})"
+    assert counts["bin"] > 0.005 * total, f"{where}: the bin is not drawn ({counts})"
+    assert counts["frustum"] > 0.005 * total, f"{where}: the frustum is not drawn ({counts})"
+    assert counts["target"] > 20, f"{where}: the target is not drawn ({counts})"
+    # not an empty page: the background alone is grey (unsaturated)
+    _, saturation, _ = hsv(image)
+    assert (saturation > 0.3).mean() > 0.05, f"{where}: the page looks empty"
+
+
+@pytest.fixture(scope="module")
+def cell():
+    viewer = _bin_picking_viewer()
+    yield viewer
+    viewer.close()
+
+
+def test_live_page_shows_robot_bin_frustum_and_target(cell, tmp_path):
+    image = screenshot(cell.url, SHOTS / "bin_picking_live.png", tmp_path)
+    _assert_cell_drawn(image, "live page")
+
+
+def test_saved_page_opens_from_disk(cell, tmp_path):
+    page = cell.save_html(SHOTS / "bin_picking.html")
+    image = screenshot(page.resolve().as_uri(), SHOTS / "bin_picking_static.png", tmp_path)
+    _assert_cell_drawn(image, "static page (file://)")
+
+
+def test_colour_classes_are_not_seen_where_the_objects_are_absent(tmp_path):
+    """The control: a robot alone has no bin, frustum or target colour on the page."""
+    from dvc_pin import load_robot
+
+    with Viewer(load_robot("irb6600")) as viewer:
+        image = screenshot(viewer.url, SHOTS / "robot_alone.png", tmp_path)
+    counts = colour_counts(image)
+    total = image.shape[0] * image.shape[1]
+    assert counts["robot"] > 0.02 * total, counts
+    assert counts["bin"] < 1e-4 * total and counts["frustum"] < 1e-4 * total, counts
+    assert counts["target"] < 5, counts
