@@ -68,7 +68,9 @@ __all__ = [
 
 _FORMAT = "dvc_pin.roadmap/1"
 _CHUNK = 64  # edges per task: fixed, so chunking never depends on the worker count
-_CHECKER_SETTINGS = ("self_collision", "padding", "bound", "tolerance", "max_evaluations")
+_CHECKER_SETTINGS = (
+    "self_collision", "srdf", "padding", "bound", "tolerance", "max_evaluations", "convex_hulls",
+)
 
 
 # ---------------------------------------------------------------------- executors
@@ -328,9 +330,14 @@ def _robot_fingerprint(robot) -> str:
 
 
 def _checker_settings(checker) -> dict:
-    settings = {"type": type(checker).__name__}
+    """The collision checker's settings that decide its verdicts (stored, compared on load)."""
+    settings: dict[str, Any] = {"type": type(checker).__name__}
     for name in _CHECKER_SETTINGS:
         value = getattr(checker, name, None)
+        if callable(value):
+            continue  # a method of that name, not a setting
+        if isinstance(value, os.PathLike):
+            value = str(value)
         if isinstance(value, (bool, int, float, str)) or value is None:
             settings[name] = value
         else:
