@@ -7,6 +7,7 @@ bisection engine, over Pinocchio and coal. Units are metres and radians througho
 
 from dvc_pin.camera import Frustum, PinholeCamera
 from dvc_pin.certifier import Certificate, Outcome, Witness, certify
+from dvc_pin.collision import CollisionChecker, CollisionResult, CollisionWitness
 from dvc_pin.errors import (
     BadParameterError,
     BadTargetError,
@@ -24,6 +25,7 @@ from dvc_pin.ik import IKResult, solve_ik
 from dvc_pin.paper import PaperExperiment, paper_experiments
 from dvc_pin.roadmap import BuildStats, PlanResult, Roadmap
 from dvc_pin.robot import JointAxes, Robot, known_robots, load_robot
+from dvc_pin.scene import Obstacle, SamplingVolume, Scene, known_scenes, load_scene
 from dvc_pin.visibility import PathVisibilityResult, VisibilityChecker, VisibilityResult
 
 __version__ = "0.1.0"
@@ -34,6 +36,9 @@ __all__ = [
     "BadUrdfError",
     "BuildStats",
     "Certificate",
+    "CollisionChecker",
+    "CollisionResult",
+    "CollisionWitness",
     "ConfigurationError",
     "DvcPinError",
     "Frustum",
@@ -41,6 +46,7 @@ __all__ = [
     "IKResult",
     "JointAxes",
     "MissingPackageError",
+    "Obstacle",
     "Outcome",
     "PaperExperiment",
     "PathVisibilityResult",
@@ -49,6 +55,8 @@ __all__ = [
     "Roadmap",
     "RoadmapFileError",
     "Robot",
+    "SamplingVolume",
+    "Scene",
     "SceneError",
     "UnknownFrameError",
     "UnknownRobotError",
@@ -57,7 +65,9 @@ __all__ = [
     "Witness",
     "certify",
     "known_robots",
+    "known_scenes",
     "load_robot",
+    "load_scene",
     "paper_experiments",
     "solve_ik",
 ]

@@ -1,0 +1,419 @@
+"""Certified collision checking of joint-space segments (Schwarzer et al.; paper §II-A).
+
+:class:`CollisionChecker` (through its ``provider``) is a provider for
+:func:`dvc_pin.certifier.certify` — the one bisection engine, shared with the visibility
+check. It has one channel per pair of
+
+- a *moving* robot geometry and a scene obstacle, and, with ``self_collision``,
+- two robot geometries that are neither on the same body, nor on bodies joined by one
+  joint (adjacent), nor disabled by the robot's SRDF.
+
+A channel's clearance is coal's distance between the two geometries (through
+Pinocchio's ``GeometryModel``), and its bound ℓ is :mod:`dvc_pin.collision_bounds`'
+bound on how far any point of the moving geometry can travel relative to the other
+one. The engine recurses per channel: a pair that passed Eq. (1) on a sub-segment is
+not looked at again inside it.
+
+Modelling choices:
+
+- Geometry that never moves (attached to the universe, e.g. the IRB6600's base box
+  standing on the floor) is not paired with obstacles: its clearance is a constant of
+  the scene, and the base touching the floor is not a collision of the motion.
+- Robot meshes (UR, Panda) are replaced by their convex hulls (coal's qhull). A hull
+  encloses its mesh, so a motion certified against it is free for the mesh too; GJK on
+  a hull is fast, and its vertices give the bound's support points. Pass
+  ``convex_hulls=False`` to keep the BVH meshes (slower, and a mesh is a surface).
+- ``padding`` [m] is a clearance the motion must keep (the engine's threshold).
+"""
+
+from __future__ import annotations
+
+import xml.etree.ElementTree as ET
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import coal
+import numpy as np
+import pinocchio as pin
+
+from dvc_pin.certifier import Certificate, Outcome, certify
+from dvc_pin.collision_bounds import MotionBounds, SupportPoints, support_points
+from dvc_pin.errors import BadParameterError
+from dvc_pin.robot import Robot
+
+__all__ = ["CollisionChecker", "CollisionResult", "CollisionWitness"]
+
+_BOUNDS = ("tight", "independent")
+
+
+@dataclass(frozen=True)
+class CollisionWitness:
+    """Where a motion failed: segment parameter, configuration, the pair, its clearance [m]."""
+
+    s: float
+    q: np.ndarray
+    pair: tuple[str, str]
+    clearance: float
+
+
+@dataclass(frozen=True)
+class CollisionResult:
+    """What :meth:`CollisionChecker.check` found.
+
+    Attributes:
+        collision_free: True only when certified (never for a collision, a clearance
+            within the padding or tolerance, or the evaluation cap).
+        evaluations: Eq. (1) tests (one per sub-segment and pair).
+        distance_queries: coal distance computations.
+        witness: where it failed (None when free).
+        reason: "collision-free", "collision", "within padding",
+            "grazing within tolerance" or "evaluation cap reached".
+        certificate: the engine's :class:`~dvc_pin.certifier.Certificate`.
+    """
+
+    collision_free: bool
+    evaluations: int
+    distance_queries: int
+    witness: CollisionWitness | None
+    reason: str
+    certificate: Certificate
+
+
+def _srdf_disabled(path: Path) -> set[frozenset[str]]:
+    """Pairs of link names an SRDF's ``<disable_collisions>`` lists."""
+    try:
+        root = ET.parse(str(path)).getroot()
+    except (ET.ParseError, OSError) as exc:
+        raise BadParameterError(f"cannot read the SRDF {path}: {exc}") from None
+    return {
+        frozenset((e.get("link1"), e.get("link2")))
+        for e in root.iter("disable_collisions")
+        if e.get("link1") and e.get("link2")
+    }
+
+
+class _Sample:
+    """A provider payload: the configuration, the distances seen there, lazy radii D."""
+
+    __slots__ = ("q", "distances", "radii")
+
+    def __init__(self, q: np.ndarray, distances: np.ndarray):
+        self.q = q
+        self.distances = distances
+        self.radii: np.ndarray | None = None
+
+
+class _Provider:
+    """The checker seen by the engine (``bound`` is the checker's option name, a string)."""
+
+    def __init__(self, checker: CollisionChecker):
+        self.n_channels = checker.n_channels
+        self.channel_name = checker.channel_name
+        self.evaluate = checker.evaluate
+        self.bound = checker.travel_bound
+
+
+class CollisionChecker:
+    """Certified collision checks of straight joint-space motions in a scene.
+
+    Args:
+        robot: the robot (usually ``scene.robot``; its model and geometry are read, not
+            changed).
+        scene: a :class:`~dvc_pin.scene.Scene` whose obstacles to check, or None (self
+            collision only).
+        self_collision: also check pairs of robot geometries.
+        srdf: SRDF whose ``disable_collisions`` pairs are skipped; default the
+            robot's own (``robot.srdf_path``); ``False`` for none.
+        padding: clearance the motion must keep [m], ≥ 0.
+        bound: ``"tight"`` (segment radii and config-independent ones, the smaller) or
+            ``"independent"`` (config-independent radii only).
+        tolerance: a sample closer than ``padding + tolerance`` fails the check [m].
+        max_evaluations: cap on Eq. (1) tests per check (reaching it = not free).
+        convex_hulls: replace robot meshes by their convex hulls (see module docs).
+        try_tight: with ``bound="tight"``, the segment bound (which costs a radii
+            computation per sample) is tried only for pairs whose config-independent
+            ℓ fails Eq. (1) by less than this factor (``room > try_tight · ℓ``); the
+            others are split at once. A speed knob: every value is sound (0: always try).
+    """
+
+    def __init__(
+        self,
+        robot: Robot,
+        scene: Any = None,
+        *,
+        self_collision: bool = False,
+        srdf: str | Path | bool | None = None,
+        padding: float = 0.0,
+        bound: str = "tight",
+        tolerance: float = 1e-6,
+        max_evaluations: int = 200_000,
+        convex_hulls: bool = True,
+        try_tight: float = 0.3,
+    ):
+        if bound not in _BOUNDS:
+            raise BadParameterError(f"bound must be one of {_BOUNDS}, got {bound!r}")
+        if not (np.isfinite(padding) and padding >= 0):
+            raise BadParameterError(f"padding must be a non-negative number [m], got {padding!r}")
+        if not (np.isfinite(tolerance) and tolerance > 0):
+            raise BadParameterError(f"tolerance must be a positive number [m], got {tolerance!r}")
+        if int(max_evaluations) < 1:
+            raise BadParameterError(f"max_evaluations must be at least 1, got {max_evaluations!r}")
+        self.robot = robot
+        self.scene = scene
+        self.self_collision = bool(self_collision)
+        self.srdf = srdf
+        self.padding = float(padding)
+        self.bound = bound
+        self.tolerance = float(tolerance)
+        self.max_evaluations = int(max_evaluations)
+        self.convex_hulls = bool(convex_hulls)
+        if not (np.isfinite(try_tight) and 0 <= try_tight <= 1):
+            raise BadParameterError(f"try_tight must be a number in [0, 1], got {try_tight!r}")
+        self.try_tight = float(try_tight)
+        self._build()
+
+    # ------------------------------------------------------------------ setup
+    def _build(self) -> None:
+        robot = self.robot
+        model = robot.model
+        self.model = model
+        self.data = model.createData()
+        gm = robot.collision_model.copy()
+        n_robot = gm.ngeoms
+        if self.convex_hulls:
+            for g in gm.geometryObjects:
+                if isinstance(g.geometry, coal.BVHModelBase):
+                    g.geometry.buildConvexHull(True, "Qt")
+                    g.geometry = g.geometry.convex
+        obstacles = tuple(self.scene.obstacles) if self.scene is not None else ()
+        for obstacle in obstacles:
+            go = pin.GeometryObject(obstacle.name, 0, 0, obstacle.placement, obstacle.geometry)
+            gm.addGeometryObject(go)
+        self.geometry_model = gm
+        names = [g.name for g in gm.geometryObjects]
+        joints = [int(g.parentJoint) for g in gm.geometryObjects]
+        moving = [i for i in range(n_robot) if joints[i] != 0]
+        pairs: list[tuple[int, int]] = [(i, n_robot + k) for i in moving for k in range(len(obstacles))]
+        if self.self_collision:
+            disabled: set[frozenset[str]] = set()
+            srdf = self.srdf if self.srdf is not None else robot.srdf_path
+            if srdf:
+                disabled = _srdf_disabled(Path(srdf))
+            links = [model.frames[g.parentFrame].name for g in gm.geometryObjects[:n_robot]]
+            parents = model.parents
+            for a in range(n_robot):
+                for b in range(a + 1, n_robot):
+                    ja, jb = joints[a], joints[b]
+                    if ja == jb or parents[ja] == jb or parents[jb] == ja:
+                        continue  # same body, or adjacent bodies
+                    if frozenset((links[a], links[b])) in disabled:
+                        continue
+                    pairs.append((a, b))
+        for a, b in pairs:
+            gm.addCollisionPair(pin.CollisionPair(a, b))
+        self.geometry_data = pin.GeometryData(gm)
+        self.pairs = tuple(pairs)
+        self.pair_names = tuple((names[a], names[b]) for a, b in pairs)
+        self.n_channels = len(pairs)
+        self._n_robot = n_robot
+        supports = []
+        for g in gm.geometryObjects[:n_robot]:
+            points, radius = support_points(g.geometry, g.placement)
+            supports.append(SupportPoints(int(g.parentJoint), points, radius))
+        directions = []
+        dir1, dir2 = [], []
+        index: dict[tuple[int, int], int] = {}
+
+        def direction(g: int, ref_joint: int) -> int:
+            key = (g, ref_joint)
+            if key not in index:
+                index[key] = len(directions)
+                directions.append(key)
+            return index[key]
+
+        for a, b in pairs:
+            if b >= n_robot:  # obstacle pair: a's travel in the world
+                d = direction(a, 0)
+                dir1.append(d)
+                dir2.append(d)
+            else:  # self pair: b seen from a's body, and a seen from b's
+                dir1.append(direction(b, joints[a]))
+                dir2.append(direction(a, joints[b]))
+        self._dir1 = np.array(dir1, dtype=np.intp)
+        self._dir2 = np.array(dir2, dtype=np.intp)
+        self.bounds = MotionBounds(model, supports, directions) if supports else None
+        self._has_self = bool(np.any(self._dir1 != self._dir2))
+        if self.bounds is not None and pairs:
+            b = self.bounds
+            self._ci1 = b.dir_independent[self._dir1]
+            self._ci2 = b.dir_independent[self._dir2]
+            self._mask1, self._mask2 = b.dir_mask[self._dir1], b.dir_mask[self._dir2]
+            self._geom1, self._geom2 = b.dir_geom[self._dir1], b.dir_geom[self._dir2]
+        self._queries = 0
+        self.provider = _Provider(self)
+
+    # --------------------------------------------------------------- provider
+    def channel_name(self, channel: int) -> str:
+        """``"geometry_a / geometry_b"`` of one pair."""
+        a, b = self.pair_names[channel]
+        return f"{a} / {b}"
+
+    def evaluate(self, q: np.ndarray, channels: np.ndarray) -> tuple[np.ndarray, Any]:
+        """Distances of the ``channels`` pairs at ``q`` [m], and a payload for :meth:`travel_bound`."""
+        model, data, gm, gd = self.model, self.data, self.geometry_model, self.geometry_data
+        pin.forwardKinematics(model, data, q)
+        pin.updateGeometryPlacements(model, data, gm, gd)
+        compute = pin.computeDistance
+        d = np.array([compute(gm, gd, int(c)).min_distance for c in channels])
+        self._queries += len(channels)
+        sample = _Sample(q, np.full(self.n_channels, np.nan))
+        sample.distances[channels] = d
+        return d, sample
+
+    def _radii(self, sample: _Sample) -> np.ndarray:
+        """The exact radii ``D`` at a sample, computed once (FK and the support points)."""
+        if sample.radii is None:
+            pin.forwardKinematics(self.model, self.data, sample.q)
+            sample.radii = self.bounds.radii(self.data)
+        return sample.radii
+
+    def travel_bound(self, q_a, payload_a, q_b, payload_b, channels: np.ndarray) -> np.ndarray:
+        """ℓ of each of ``channels`` on ``[q_a, q_b]`` (see :mod:`dvc_pin.collision_bounds`).
+
+        The config-independent bound comes first; with ``bound="tight"`` the segment
+        bound (which needs the radii ``D`` at both ends, computed once per sample and
+        only when needed) replaces it, when smaller, for the pairs it would not clear but
+        nearly does (see ``try_tight``). Either value is a sound ℓ.
+        """
+        b = self.bounds
+        steps = np.abs(q_b - q_a)[b.idx_q]
+        ell = self._ci1[channels] @ steps
+        if self._has_self:
+            ell = np.minimum(ell, self._ci2[channels] @ steps)
+        if self.bound != "tight":
+            return ell
+        room = payload_a.distances[channels] + payload_b.distances[channels] - 2.0 * self.padding
+        need = (ell >= room) & (room > self.try_tight * ell)
+        if not need.any():
+            return ell
+        radius = b.segment_radii(self._radii(payload_a), self._radii(payload_b), steps)
+        c = channels[need]
+        tight = (self._mask1[c] * radius[self._geom1[c]]) @ steps
+        if self._has_self:
+            tight = np.minimum(tight, (self._mask2[c] * radius[self._geom2[c]]) @ steps)
+        ell[need] = np.minimum(ell[need], tight)
+        return ell
+
+    # ------------------------------------------------------------------ API
+    def check(self, q_a: Any, q_b: Any, *, record: bool = False) -> CollisionResult:
+        """Certify that the straight motion from ``q_a`` to ``q_b`` touches nothing.
+
+        Raises:
+            ConfigurationError: a configuration of the wrong shape or not finite.
+        """
+        q_a = self.robot.check_q(q_a, name="q_a")
+        q_b = self.robot.check_q(q_b, name="q_b")
+        self._queries = 0
+        cert = certify(
+            self.provider,
+            q_a,
+            q_b,
+            threshold=self.padding,
+            tolerance=self.tolerance,
+            max_evaluations=self.max_evaluations,
+            record=record,
+        )
+        queries = self._queries
+        if cert.certified:
+            return CollisionResult(True, cert.evaluations, queries, None, "collision-free", cert)
+        w = cert.witness
+        if cert.outcome is Outcome.CAP:
+            reason = "evaluation cap reached"
+        elif w.clearance <= 0.0:
+            reason = "collision"
+        elif w.clearance <= self.padding:
+            reason = "within padding"
+        else:
+            reason = "grazing within tolerance"
+        witness = CollisionWitness(w.s, w.q, self.pair_names[w.channel], w.clearance)
+        return CollisionResult(False, cert.evaluations, queries, witness, reason, cert)
+
+    def check_path(self, waypoints: Any) -> list[CollisionResult]:
+        """Check each segment of a path; stops after the first that is not free."""
+        waypoints = np.asarray(waypoints, dtype=float)
+        if waypoints.ndim != 2 or len(waypoints) < 2:
+            raise BadParameterError("waypoints must be an (M >= 2, nq) array")
+        results = []
+        for q_a, q_b in zip(waypoints[:-1], waypoints[1:], strict=True):
+            results.append(self.check(q_a, q_b))
+            if not results[-1].collision_free:
+                break
+        return results
+
+    def is_valid(self, q: Any) -> bool:
+        """True when no pair touches at ``q`` (nor comes within ``padding``)."""
+        q = self.robot.check_q(q)
+        if self.n_channels == 0:
+            return True
+        if self.padding == 0.0:
+            return not pin.computeCollisions(
+                self.model, self.data, self.geometry_model, self.geometry_data, q, True
+            )
+        return self.clearance(q)[0] > self.padding
+
+    def in_collision(self, q: Any) -> bool:
+        """Exact collision at ``q`` (coal's collision test, padding ignored)."""
+        q = self.robot.check_q(q)
+        if self.n_channels == 0:
+            return False
+        return bool(
+            pin.computeCollisions(self.model, self.data, self.geometry_model, self.geometry_data, q, True)
+        )
+
+    def clearance(self, q: Any) -> tuple[float, tuple[str, str] | None]:
+        """Smallest distance over the pairs at ``q`` [m] (≤ 0 in collision) and that pair."""
+        q = self.robot.check_q(q)
+        if self.n_channels == 0:
+            return np.inf, None
+        d, _ = self.evaluate(q, np.arange(self.n_channels))
+        k = int(np.argmin(d))
+        return float(d[k]), self.pair_names[k]
+
+    def distances(self, q: Any) -> np.ndarray:
+        """Every pair's distance at ``q`` [m], in channel order."""
+        q = self.robot.check_q(q)
+        d, _ = self.evaluate(q, np.arange(self.n_channels))
+        return d
+
+    def __reduce__(self):  # picklable for process pools: rebuilt from its inputs
+        return (
+            _rebuild_checker,
+            (
+                self.robot,
+                self.scene,
+                self.scene is not None and self.robot is self.scene.robot,
+                dict(
+                    self_collision=self.self_collision,
+                    srdf=self.srdf,
+                    padding=self.padding,
+                    bound=self.bound,
+                    tolerance=self.tolerance,
+                    max_evaluations=self.max_evaluations,
+                    convex_hulls=self.convex_hulls,
+                    try_tight=self.try_tight,
+                ),
+            ),
+        )
+
+    def __repr__(self) -> str:
+        return (
+            f"CollisionChecker({self.robot.name!r}, pairs={self.n_channels}, "
+            f"self_collision={self.self_collision}, padding={self.padding}, bound={self.bound!r})"
+        )
+
+
+def _rebuild_checker(robot, scene, robot_is_scene_robot, options):
+    if robot_is_scene_robot:
+        robot = scene.robot
+    return CollisionChecker(robot, scene, **options)

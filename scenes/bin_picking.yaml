@@ -1,0 +1,38 @@
+# The bin-picking cell of the paper's §V-B (Fig. 8): an ABB IRB6600 on the floor and a
+# real-sized bin in front of it that the arm reaches into with the tool pointing down.
+# Format: see dvc_pin/scene.py. World frame = the robot's base frame (as in the paper).
+name: bin_picking
+robot: irb6600
+base: {xyz: [0, 0, 0], rpy: [0, 0, 0]}
+
+# The paper's camera: its frame coincides with the end-effector's (tool0), optical axis
+# = +z of tool0. The 10 cm tool lies along that axis.
+camera: {name: camera, parent: tool0, xyz: [0, 0, 0], rpy: [0, 0, 0]}
+tool: {name: tool, parent: camera, xyz: [0, 0, 0.10], rpy: [0, 0, 0]}
+
+targets:
+  pick: [1.80, 0.10, 0.15]          # a part on the bin's floor, 12 cm above its inside bottom
+
+# Where the tool may be sampled (world frame): above and around the bin, down into it.
+sampling_volume: {lower: [1.20, -0.75, 0.20], upper: [2.40, 0.75, 1.60]}
+
+configurations:
+  home: [0, 0, 0, 0, 0, 0]
+  # tool0 1.5 m up above the bin centre, pointing down: sees "pick" near the image centre
+  start: [0.00000, 0.30747, -0.04377, 0.00000, 1.30709, 0.00000]
+  # tool 0.5 m above the pick point, pointing down
+  approach: [0.05550, 0.57441, 0.28282, 0.00000, 0.71357, 0.05550]
+  # the tool's tip on the pick point (tool0 10 cm above it), inside the bin
+  pick: [0.05550, 0.92500, 0.25058, 0.00000, 0.39521, 0.05550]
+  # tool0 low in the bin, towards its near (-x, -y) corner
+  corner: [-0.19740, 0.71324, 0.57896, 0.00000, 0.27860, -0.19740]
+
+obstacles:
+  - name: floor
+    halfspace: {normal: [0, 0, 1], offset: 0}
+    color: [0.8, 0.8, 0.8, 1.0]
+  # a 1.0 m x 1.1 m x 0.5 m (inside) steel bin with 3 cm walls, x 1.27 m..2.33 m
+  - name: bin
+    bin: {inner_size: [1.00, 1.10, 0.50], wall_thickness: 0.03, floor: true}
+    xyz: [1.80, 0.0, 0.0]
+    color: [0.25, 0.45, 0.75, 1.0]
