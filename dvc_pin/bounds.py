@@ -66,6 +66,9 @@ class CameraChain:
             is unused).
         reach: ``(m,)`` ``max(|lower|, |upper|)`` for a prismatic joint (how far its
             origin can slide from the ``q = 0`` position), 0 for a revolute one.
+        origins: ``(m, 3)`` joint origins with their own ``q_k = 0``, base frame, at the
+            configuration ``q = 0`` clipped to the limits (axis 1's is valid always).
+        axes: ``(m, 3)`` unit joint axes at that configuration.
     """
 
     frame: str
@@ -75,6 +78,8 @@ class CameraChain:
     revolute: np.ndarray
     hops: np.ndarray
     reach: np.ndarray
+    origins: np.ndarray
+    axes: np.ndarray
 
     @property
     def m(self) -> int:
@@ -95,12 +100,24 @@ def camera_chain(robot: Robot, frame: str) -> CameraChain:
     hops = np.array([np.linalg.norm(model.jointPlacements[j].translation) for j in joint_ids])
     lower, upper = robot.lower[q_index], robot.upper[q_index]
     reach = np.where(revolute, 0.0, np.maximum(np.abs(lower), np.abs(upper)))
-    for arr in (q_index, revolute, hops, reach):
+    data = model.createData()
+    q0 = np.clip(np.zeros(robot.nq), robot.lower, robot.upper)
+    pin.forwardKinematics(model, data, q0)
+    origins = np.empty((len(joint_ids), 3))
+    axes = np.empty((len(joint_ids), 3))
+    for k, j in enumerate(joint_ids):
+        oMi = data.oMi[j]
+        subspace = np.asarray(data.joints[j].S).reshape(6)
+        z = oMi.rotation @ (subspace[3:] if revolute[k] else subspace[:3])
+        z /= np.linalg.norm(z)
+        origins[k] = oMi.translation - (0.0 if revolute[k] else q0[q_index[k]]) * z
+        axes[k] = z
+    for arr in (q_index, revolute, hops, reach, origins, axes):
         arr.setflags(write=False)
-    return CameraChain(frame, frame_id, joint_ids, q_index, revolute, hops, reach)
+    return CameraChain(frame, frame_id, joint_ids, q_index, revolute, hops, reach, origins, axes)
 
 
-def paper_radii(robot: Robot, chain: CameraChain, target) -> tuple[np.ndarray, np.ndarray]:
+def paper_radii(chain: CameraChain, target) -> tuple[np.ndarray, np.ndarray]:
     """The compounded radii of Eq. (4): bounds on ``dist(P, axis_i)`` in *every* configuration.
 
     Derivation. Axis 1 never moves, so ``r_1 = dist(P, axis_1)`` exactly; call ``f_1``
@@ -124,34 +141,18 @@ def paper_radii(robot: Robot, chain: CameraChain, target) -> tuple[np.ndarray, n
         ``ℓ <= Σ r_i |Δq_i|``; ``D`` bounds ``dist(P, axis_i)`` and, for ``i > 1``,
         ``|P - o_i|``.
     """
-    model = robot.model
-    data = model.createData()
-    q0 = np.clip(np.zeros(robot.nq), robot.lower, robot.upper)
-    pin.forwardKinematics(model, data, q0)
     P = np.asarray(target, dtype=float)
     m = chain.m
     D = np.empty(m)
-    ids = chain.joint_ids
-    origin = []  # joint origins at q_k = 0, base frame
-    axes = []
-    for k, j in enumerate(ids):
-        oMi = data.oMi[j]
-        subspace = np.asarray(data.joints[j].S).reshape(6)
-        local = subspace[3:] if chain.revolute[k] else subspace[:3]
-        z = oMi.rotation @ local
-        z /= np.linalg.norm(z)
-        qk = q0[chain.q_index[k]]
-        origin.append(oMi.translation - (0.0 if chain.revolute[k] else qk) * z)
-        axes.append(z)
+    origin, axes = chain.origins, chain.axes
     if chain.revolute[0]:
         rel = P - origin[0]
-        foot = origin[0] + (rel @ axes[0]) * axes[0]
+        foot = origin[0] + (rel @ axes[0]) * axes[0]  # P's foot on axis 1
         D[0] = float(np.linalg.norm(rel - (rel @ axes[0]) * axes[0]))
     else:
-        foot = origin[0]
         D[0] = float(np.linalg.norm(P - origin[0]) + chain.reach[0])
     for k in range(1, m):
-        if k == 1:
+        if k == 1 and chain.revolute[0]:
             hop = float(np.linalg.norm(origin[1] - foot)) + chain.reach[1]
         else:
             hop = chain.hops[k] + chain.reach[k]
@@ -174,15 +175,15 @@ def bound_paper(radii: np.ndarray, dq: np.ndarray) -> float:
     return float(np.abs(dq) @ radii)
 
 
-def velocity_columns(J: np.ndarray, c: np.ndarray, target: np.ndarray, cols: np.ndarray) -> np.ndarray:
-    """``(m, 3)`` rows ``X_i(P) = J_v,i + J_ω,i × (P - c)``: the field of each joint at ``P``.
+def velocity_columns(J: np.ndarray, c: np.ndarray, target: np.ndarray, cols) -> np.ndarray:
+    """``(3, m)`` columns ``X_i(P) = J_v,i + J_ω,i × (P - c)``: the field of each joint at ``P``.
 
     ``J`` is the camera frame's ``LOCAL_WORLD_ALIGNED`` Jacobian (6, nv), ``c`` the
     frame's origin; for a revolute joint ``J_v,i = z_i × (c - o_i)``, ``J_ω,i = z_i``, so
     the sum is ``z_i × (P - o_i)``; for a prismatic one it is ``z_i``.
     """
     Jc = J[:, cols]
-    return Jc[:3].T + np.cross(Jc[3:].T, target - c)
+    return Jc[:3] + np.cross(Jc[3:].T, target - c).T
 
 
 def tent_integral(a: float, b: float, lipschitz: float) -> float:
@@ -320,19 +321,51 @@ def bound_tight(
         revolute: which of them are revolute.
         paper_r: the radii ``r_i`` of Eq. (4).
         chain_bound: the chain bounds ``D_i`` (:func:`paper_radii`).
-        X_a: ``(m, 3)`` fields at ``P`` at the start (:func:`velocity_columns`).
-        rho_a: its row norms (distances to the axes).
+        X_a: ``(3, m)`` fields at ``P`` at the start, one column per joint
+            (:func:`velocity_columns`).
+        rho_a: its column norms (distances to the axes).
         X_b: the same at the end.
-        rho_b: its row norms.
+        rho_b: its column norms.
     """
-    dq_abs = [abs(x) for x in dq.tolist()]
-    ell_p = 0.0
-    for dqa, r in zip(dq_abs, paper_r, strict=True):
+    # One fused pass over the joints computing the three candidates (the same
+    # arithmetic as bound_paper, segment_radii and second_order, without the calls).
+    ell_p = ell_1 = lip = omega = big_s = rev_sq = 0.0
+    for dqi, rev, r, cap, ra, rb in zip(
+        dq.tolist(), revolute, paper_r, chain_bound, rho_a, rho_b, strict=True
+    ):
+        dqa = dqi if dqi >= 0.0 else -dqi
         ell_p += dqa * r
-    ell_1, sup = segment_radii(dq_abs, revolute, rho_a, rho_b, chain_bound)
-    va = dq @ X_a
-    vb = dq @ X_b
+        if rev:
+            rad = 0.5 * (ra + rb + lip)
+            if rad > cap:
+                rad = cap
+            if lip > 0.0:
+                h = rb - ra
+                if h > lip:
+                    h = lip
+                elif h < -lip:
+                    h = -lip
+                mean = 0.5 * (ra + rb) + 0.25 * (lip - h * h / lip)
+            else:
+                mean = ra if ra > rb else rb
+            ell_1 += dqa * (mean if mean < cap else cap)
+            omega += dqa
+            rev_sq += dqa * dqa * rad
+        else:
+            rad = 1.0
+            ell_1 += dqa
+        big_s += dqa * rad
+        lip += dqa * rad
+    big_b = omega * big_s - rev_sq
+    va = X_a @ dq
+    vb = X_b @ dq
     speed_a = math.sqrt(va @ va)
     speed_b = math.sqrt(vb @ vb)
-    ell_2, _ = second_order(dq_abs, revolute, sup, speed_a, speed_b)
+    sup_speed = big_s
+    if omega < 2.0:
+        alt = (speed_a + speed_b + big_b) / (2.0 - omega)
+        if alt < sup_speed:
+            sup_speed = alt
+    accel = omega * sup_speed + big_b
+    ell_2 = tent_integral(speed_a, speed_b, accel)
     return min(ell_p, ell_1, ell_2)

@@ -33,7 +33,6 @@ from dvc_pin.bounds import (
     bound_tight,
     camera_chain,
     paper_radii,
-    velocity_columns,
 )
 from dvc_pin.camera import PinholeCamera
 from dvc_pin.certifier import Certificate, Outcome, Witness, certify
@@ -131,12 +130,16 @@ class _Provider:
         self.model = checker.robot.model
         self.data = checker._data
         self.frame_id = chain.frame_id
-        self.cols = chain.q_index
+        cols = chain.q_index
+        m = len(cols)
+        contiguous = m and np.array_equal(cols, np.arange(cols[0], cols[0] + m))
+        self.cols = slice(int(cols[0]), int(cols[0]) + m) if contiguous else cols
         self.revolute = tuple(bool(x) for x in chain.revolute)
         self.target = target
         self.normals = checker.camera.frustum.normals
         self.offsets = checker.camera.frustum.offsets
-        r, D = paper_radii(checker.robot, chain, target)
+        self.zero_offsets = not self.offsets.any()
+        r, D = paper_radii(chain, target)
         self.paper_r = r
         self.paper_r_list = r.tolist()
         self.chain_bound = D.tolist()
@@ -156,14 +159,20 @@ class _Provider:
         else:
             pin.forwardKinematics(self.model, self.data, q)
             pose = pin.updateFramePlacement(self.model, self.data, self.frame_id)
-        c = pose.translation
-        rel = self.target - c
-        p = rel @ pose.rotation  # Rᵀ (P - c)
-        d = float((self.normals @ p - self.offsets).min())
+        rel = self.target - pose.translation
+        p = rel @ pose.rotation  # Rᵀ (P - c), the target in the camera frame
+        if self.zero_offsets:
+            d = float((self.normals @ p).min())
+        else:
+            d = float((self.normals @ p - self.offsets).min())
         if not self.tight:
             return (d,), None
-        X = velocity_columns(J, c, self.target, self.cols)
-        rho = np.sqrt(np.einsum("ij,ij->i", X, X)).tolist()
+        # X = J_v + J_ω × (P - c) = J_v - [P - c]_× J_ω, columns of the supporting joints.
+        x, y, z = rel.tolist()
+        skew = np.array(((0.0, -z, y), (z, 0.0, -x), (-y, x, 0.0)))
+        Jc = J[:, self.cols]
+        X = Jc[:3] - skew @ Jc[3:]
+        rho = np.sqrt((X * X).sum(axis=0)).tolist()
         return (d,), (X, rho)
 
     def bound(self, q_a, payload_a, q_b, payload_b, channels):

@@ -96,18 +96,18 @@ def _components(robot, chain, q_a, q_b, target):
     model, data = robot.model, robot.model.createData()
     cols = chain.q_index
     rev = tuple(bool(x) for x in chain.revolute)
-    r, D = paper_radii(robot, chain, target)
+    r, D = paper_radii(chain, target)
     Xs, rhos = [], []
     for q in (q_a, q_b):
         J = pin.computeFrameJacobian(model, data, q, chain.frame_id, pin.LOCAL_WORLD_ALIGNED)
         X = velocity_columns(J, data.oMf[chain.frame_id].translation, target, cols)
         Xs.append(X)
-        rhos.append(np.linalg.norm(X, axis=1).tolist())
+        rhos.append(np.linalg.norm(X, axis=0).tolist())
     dq = (q_b - q_a)[cols]
     dq_abs = np.abs(dq).tolist()
     ell_p = bound_paper(r, dq)
     ell_1, sup = segment_radii(dq_abs, rev, rhos[0], rhos[1], D.tolist())
-    a, b = np.linalg.norm(dq @ Xs[0]), np.linalg.norm(dq @ Xs[1])
+    a, b = np.linalg.norm(Xs[0] @ dq), np.linalg.norm(Xs[1] @ dq)
     ell_2, accel = second_order(dq_abs, rev, sup, a, b)
     tight = bound_tight(dq, rev, r.tolist(), D.tolist(), Xs[0], rhos[0], Xs[1], rhos[1])
     return ell_p, ell_1, ell_2, accel, tight
@@ -156,7 +156,7 @@ def test_paper_radii_hold_in_every_configuration(name, frame):
     rng = np.random.default_rng(5)
     for _ in range(20):
         target = rng.uniform(-2, 2, 3)
-        r, D = paper_radii(robot, chain, target)
+        r, D = paper_radii(chain, target)
         assert np.all(np.diff(D) >= 0)
         for _ in range(20):
             axes = robot.joint_axes(robot.random_configuration(rng))
