@@ -323,11 +323,12 @@ def _bin_parts(name: str, inner: np.ndarray, t: float, floor: bool, T: pin.SE3, 
 
 def _read_obstacle(reader: _Reader, node: yaml.Node, index: int, base_dir: Path) -> list[Obstacle]:
     where = f"obstacles[{index}]"
-    keys = reader.mapping(node, where, optional=("name", *_SHAPE_KEYS, "xyz", "rpy", "color"))
+    keys = reader.mapping(node, where)
     if "name" not in keys:
         raise reader.error(node, f"{where}: missing key 'name'")
     name = reader.string(keys["name"][1], f"{where}.name")
     where = f"obstacle {name!r}"
+    keys = reader.mapping(node, where, optional=("name", *_SHAPE_KEYS, "xyz", "rpy", "color"))
     shapes = [k for k in _SHAPE_KEYS if k in keys]
     if len(shapes) != 1:
         raise reader.error(

@@ -24,8 +24,8 @@ configurations:
   approach: [0.05550, 0.57441, 0.28282, 0.00000, 0.71357, 0.05550]
   # the tool's tip on the pick point (tool0 10 cm above it), inside the bin
   pick: [0.05550, 0.92500, 0.25058, 0.00000, 0.39521, 0.05550]
-  # tool0 low in the bin, towards its near (-x, -y) corner
-  corner: [-0.19740, 0.71324, 0.57896, 0.00000, 0.27860, -0.19740]
+  # tool0 low in the bin, towards its near (-x, -y) corner (10 cm from the near wall)
+  corner: [-0.12062, 0.77492, 0.43541, 0.00000, 0.36047, -0.12062]
 
 obstacles:
   - name: floor

@@ -1,0 +1,3 @@
+name: nowhere
+robot: irb9999
+obstacles: []

@@ -1,0 +1,299 @@
+"""The scene loader (dvc_pin/scene.py) and the bundled scenes."""
+
+from __future__ import annotations
+
+import pickle
+from pathlib import Path
+
+import coal
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from dvc_pin import CollisionChecker, SceneError, known_scenes, load_scene
+from dvc_pin.camera import PinholeCamera
+
+DATA = Path(__file__).parent / "data"
+
+
+@pytest.fixture(scope="module")
+def every_kind():
+    return load_scene(DATA / "every_kind.yaml")
+
+
+@pytest.fixture(scope="module")
+def bin_scene():
+    return load_scene("bin_picking")
+
+
+# ------------------------------------------------------------------ primitives
+def test_every_primitive_kind(every_kind):
+    scene = every_kind
+    kinds = {o.name: o.kind for o in scene.obstacles}
+    assert kinds["floor"] == "halfspace"
+    assert kinds["crate"] == "box"
+    assert kinds["pole"] == "cylinder"
+    assert kinds["rail"] == "capsule"
+    assert kinds["ball"] == "sphere"
+    assert kinds["part"] == "mesh" and kinds["part_surface"] == "mesh"
+    crate = scene.obstacle("crate")
+    assert isinstance(crate.geometry, coal.Box)
+    np.testing.assert_allclose(2 * np.asarray(crate.geometry.halfSide), [0.4, 0.3, 0.2])
+    np.testing.assert_allclose(crate.placement.translation, [1.0, 0.5, 0.1])
+    np.testing.assert_allclose(crate.placement.rotation, pin.rpy.rpyToMatrix(0, 0, 0.3))
+    assert crate.color == (0.6, 0.4, 0.2, 1.0)
+    pole = scene.obstacle("pole")
+    assert isinstance(pole.geometry, coal.Cylinder)
+    assert pole.geometry.radius == pytest.approx(0.05) and pole.geometry.halfLength == pytest.approx(0.5)
+    rail = scene.obstacle("rail")
+    assert isinstance(rail.geometry, coal.Capsule) and rail.size == {"radius": 0.04, "length": 0.8}
+    assert isinstance(scene.obstacle("ball").geometry, coal.Sphere)
+    floor = scene.obstacle("floor")
+    assert isinstance(floor.geometry, coal.Halfspace)
+    np.testing.assert_allclose(floor.size["normal"], [0, 0, 1])  # normalised
+    with pytest.raises(SceneError, match="no obstacle 'nothing'.*crate"):
+        scene.obstacle("nothing")
+
+
+def test_mesh_obstacle_as_hull_and_as_bvh(every_kind):
+    import trimesh
+
+    mesh = trimesh.load(DATA / "part.stl")
+    hull = every_kind.obstacle("part")
+    assert isinstance(hull.geometry, coal.ConvexBase)
+    points = np.array(hull.geometry.points())
+    # the hull of the doubled mesh: every scaled mesh vertex lies within its bounds
+    np.testing.assert_allclose(points.min(0), 2 * mesh.vertices.min(0), atol=1e-9)
+    np.testing.assert_allclose(points.max(0), 2 * mesh.vertices.max(0), atol=1e-9)
+    surface = every_kind.obstacle("part_surface")
+    assert isinstance(surface.geometry, coal.BVHModelBase)
+    assert surface.size["as"] == "bvh" and surface.size["scale"] == (1.0, 1.0, 0.5)
+    assert surface.geometry.num_tris == len(mesh.faces)
+    # a sphere at the mesh centre is inside the hull but not touching the surface
+    sphere = coal.Sphere(0.01)
+    for obstacle, inside in ((hull, True), (surface, False)):
+        centre = obstacle.placement.translation + np.array([0, 0, 0.05])
+        request, result = coal.CollisionRequest(), coal.CollisionResult()
+        coal.collide(
+            sphere,
+            coal.Transform3s(np.eye(3), centre),
+            obstacle.geometry,
+            coal.Transform3s(obstacle.placement.rotation, obstacle.placement.translation),
+            request,
+            result,
+        )
+        assert result.isCollision() == inside
+
+
+def test_bin_shorthand_expands_to_floor_and_walls(every_kind):
+    names = [o.name for o in every_kind.obstacles]
+    assert [n for n in names if n.startswith("tray/")] == [
+        "tray/floor",
+        "tray/wall_x-",
+        "tray/wall_x+",
+        "tray/wall_y-",
+        "tray/wall_y+",
+    ]
+    assert "frame/floor" not in names and "frame/wall_x+" in names
+    t, (ix, iy, depth) = 0.02, (0.6, 0.4, 0.2)
+    floor = every_kind.obstacle("tray/floor")
+    np.testing.assert_allclose(2 * np.asarray(floor.geometry.halfSide), [ix + 2 * t, iy + 2 * t, t])
+    np.testing.assert_allclose(floor.placement.translation, [1.8, -1.0, t / 2])
+    wall = every_kind.obstacle("tray/wall_x+")
+    half = np.asarray(wall.geometry.halfSide)
+    # its inner face is at the inner size, its top at depth above the floor slab
+    assert wall.placement.translation[0] - half[0] == pytest.approx(1.8 + ix / 2)
+    assert wall.placement.translation[2] + half[2] == pytest.approx(depth + t)
+    wall_y = every_kind.obstacle("tray/wall_y-")
+    assert wall_y.placement.translation[1] + np.asarray(wall_y.geometry.halfSide)[1] == pytest.approx(
+        -1.0 - iy / 2
+    )
+
+
+def test_base_placement_camera_tool_targets(every_kind):
+    scene = every_kind
+    robot = scene.robot
+    T_world_base = pin.SE3(pin.rpy.rpyToMatrix(0, 0, 0.5), np.array([0.5, -0.25, 0.1]))
+    assert scene.base_placement.isApprox(T_world_base)
+    from dvc_pin import load_robot
+
+    bare = load_robot("irb6600")
+    q = np.array([0.3, 0.2, -0.4, 0.5, 0.6, -0.7])
+    expected = T_world_base * bare.fk(q, "tool0")
+    assert robot.fk(q, "tool0").isApprox(expected, 1e-10)
+    assert scene.camera_frame == "eye" and scene.tool_frame == "gripper"
+    eye = robot.fk(q, "eye")
+    np.testing.assert_allclose(
+        eye.translation, (expected * pin.SE3(np.eye(3), np.array([0, 0, 0.02]))).translation
+    )
+    # the tool's parent defaults to the camera
+    gripper = robot.fk(q, "gripper")
+    np.testing.assert_allclose(gripper.translation, eye.translation + 0.15 * eye.rotation[:, 2], atol=1e-12)
+    np.testing.assert_allclose(scene.targets["mark"], [2.0, 0.0, 0.5])
+    np.testing.assert_allclose(scene.configurations["zero"], np.zeros(6))
+    volume = scene.sampling_volume
+    assert volume.contains([1.5, 0, 1]) and not volume.contains([0, 0, 1])
+    points = volume.sample(np.random.default_rng(0), 50)
+    assert points.shape == (50, 3) and all(volume.contains(p) for p in points)
+    # the base geometry moved with the base
+    base_geom = robot.collision_model.geometryObjects[0]
+    assert base_geom.parentJoint == 0
+    assert not np.allclose(base_geom.placement.translation, [-0.163, 0, 0.185])
+    assert len(scene.checksum) == 64
+
+
+# ------------------------------------------------------------------ bad files
+@pytest.mark.parametrize(
+    ("name", "pattern"),
+    [
+        ("bad_unknown_key.yaml", r"bad_unknown_key.yaml:6: obstacle 'crate': unknown key 'colour'; allowed"),
+        ("bad_missing_size.yaml", r"bad_missing_size.yaml:6: obstacle 'crate'.box: missing key 'size'"),
+        (
+            "bad_negative_thickness.yaml",
+            r"bad_negative_thickness.yaml:4: obstacle 'bin'.bin.wall_thickness must be positive, got -0.03",
+        ),
+        ("bad_unknown_robot.yaml", r"bad_unknown_robot.yaml:2: robot: unknown robot 'irb9999': known robots"),
+    ],
+)
+def test_bad_files_name_the_key_and_line(name, pattern):
+    with pytest.raises(SceneError, match=pattern):
+        load_scene(DATA / name)
+
+
+@pytest.mark.parametrize(
+    ("text", "pattern"),
+    [
+        (
+            "robot: irb6600\nobstacles:\n  - box: {size: [1, 1, 1]}\n",
+            r":3: obstacles\[0\]: missing key 'name'",
+        ),
+        (
+            "robot: irb6600\nobstacles:\n  - {name: a, box: {size: [1, 1]}}\n",
+            r":3: obstacle 'a'.box.size must have 3",
+        ),
+        ("robot: irb6600\nobstacles:\n  - {name: a}\n", r"give exactly one shape key"),
+        (
+            "robot: irb6600\nobstacles:\n  - {name: a, sphere: {radius: 1}, box: {size: [1, 1, 1]}}\n",
+            r"found box, sphere",
+        ),
+        ("robot: irb6600\nobstacles:\n  - {name: a, sphere: {radius: 0}}\n", r"radius must be positive"),
+        ("robot: irb6600\nobstacles:\n  - {name: a, sphere: {radius: x}}\n", r"must be a finite number"),
+        (
+            "robot: irb6600\nobstacles:\n  - {name: a, sphere: {radius: 1}}\n"
+            "  - {name: a, sphere: {radius: 1}}\n",
+            r":4: obstacle name 'a' is used twice \(first on line 3\)",
+        ),
+        ("robot: irb6600\nobstacles:\n  - {name: m, mesh: {file: none.stl}}\n", r"none.stl does not exist"),
+        ("robot: irb6600\ncamera: {parent: flange}\n", r":2: camera.parent: the robot has no frame 'flange'"),
+        ("robot: irb6600\nconfigurations:\n  up: [0, 0, 0, 0, 0]\n", r":3: configurations.up must have 6"),
+        ("robot: irb6600\nconfigurations:\n  up: [0, 3, 0, 0, 0, 0]\n", r"joint_2 = 3 is outside"),
+        (
+            "robot: irb6600\nsampling_volume: {lower: [0, 0, 1], upper: [1, 1, 0]}\n",
+            r"lower .* must be <= upper",
+        ),
+        ("obstacles: []\n", r":1: scene: missing key 'robot'"),
+        ("robot: irb6600\nrobots: 2\n", r":2: scene: unknown key 'robots'"),
+        ("robot: [irb6600\n", r"not valid YAML"),
+        ("", r"the file is empty"),
+    ],
+)
+def test_bad_values(tmp_path, text, pattern):
+    path = tmp_path / "scene.yaml"
+    path.write_text(text)
+    with pytest.raises(SceneError, match=pattern):
+        load_scene(path)
+
+
+def test_unknown_scene_lists_the_bundled_ones():
+    with pytest.raises(SceneError, match="bundled scenes are .*bin_picking"):
+        load_scene("no_such_scene")
+    assert {"bin_picking", "ur5_boxes"} <= set(known_scenes())
+
+
+# ------------------------------------------------------------------ bin picking
+def test_bin_picking_is_the_paper_cell(bin_scene):
+    scene = bin_scene
+    robot = scene.robot
+    assert robot.name == "irb6600" and scene.base_placement.isIdentity()
+    q = scene.configurations["start"]
+    # camera = tool0, tool 10 cm along the optical axis (+z)
+    assert robot.fk(q, scene.camera_frame).isApprox(robot.fk(q, "tool0"))
+    camera = robot.fk(q, scene.camera_frame)
+    np.testing.assert_allclose(
+        robot.fk(q, scene.tool_frame).translation,
+        camera.translation + 0.1 * camera.rotation[:, 2],
+        atol=1e-12,
+    )
+    # start: tool pointing down above the bin, and the pick point in the paper camera's image
+    assert camera.rotation[:, 2] @ [0, 0, -1] > 0.999
+    p_cam = camera.actInv(scene.targets["pick"])
+    assert p_cam[2] > 0
+    x_i, y_i = -500 * p_cam[0] / p_cam[2], -500 * p_cam[1] / p_cam[2]
+    assert abs(x_i) < 320 and abs(y_i) < 240
+    # the pick configuration puts the tool's tip on the pick point, inside the bin
+    tip = robot.fk(scene.configurations["pick"], scene.tool_frame).translation
+    np.testing.assert_allclose(tip, scene.targets["pick"], atol=1e-4)
+    inner = scene.obstacle("bin/wall_x-").placement.translation[0]
+    assert inner < tip[0]
+    checker = CollisionChecker(robot, scene)
+    for name, q in scene.configurations.items():
+        assert checker.is_valid(q), name
+    assert scene.sampling_volume.contains(robot.fk(q, scene.tool_frame).translation)
+
+
+def _above_bin_configurations(scene, checker, rng, n):
+    robot = scene.robot
+    centre = scene.configurations["approach"]
+    spread = np.array([0.6, 0.5, 0.6, 1.5, 0.8, 1.5])
+    found = []
+    while len(found) < n:
+        q = np.clip(centre + rng.uniform(-1, 1, 6) * spread, robot.lower, robot.upper)
+        if scene.sampling_volume.contains(robot.fk(q, scene.tool_frame).translation) and checker.is_valid(q):
+            found.append(q)
+    return np.array(found)
+
+
+def test_bin_walls_block_some_moves_above_the_bin(bin_scene):
+    checker = CollisionChecker(bin_scene.robot, bin_scene)
+    rng = np.random.default_rng(7)
+    qs = _above_bin_configurations(bin_scene, checker, rng, 200)
+    free = colliding = 0
+    for q_a, q_b in zip(qs[::2], qs[1::2], strict=True):
+        dense = any(checker.in_collision(q_a + s * (q_b - q_a)) for s in np.linspace(0, 1, 201))
+        result = checker.check(q_a, q_b)
+        free += result.collision_free
+        colliding += dense
+        if dense:
+            assert any("bin/" in name for name in result.witness.pair) or result.witness.pair[1] == "floor"
+    assert free >= 10 and colliding >= 2, (free, colliding)
+
+
+def test_bin_moves_can_lose_the_pick_point(bin_scene):
+    from dvc_pin import VisibilityChecker
+
+    robot, target = bin_scene.robot, bin_scene.targets["pick"]
+    visibility = VisibilityChecker(robot, PinholeCamera.paper(), frame=bin_scene.camera_frame)
+    checker = CollisionChecker(robot, bin_scene)
+    rng = np.random.default_rng(3)
+    qs = [
+        q for q in _above_bin_configurations(bin_scene, checker, rng, 200) if visibility.is_visible(q, target)
+    ]
+    assert len(qs) >= 20
+    outcomes = [
+        visibility.check(q_a, q_b, target).visible for q_a, q_b in zip(qs[:-1:2], qs[1::2], strict=True)
+    ]
+    assert any(outcomes) and not all(outcomes), outcomes
+
+
+def test_scene_pickles_by_reloading(bin_scene):
+    again = pickle.loads(pickle.dumps(bin_scene))
+    assert again.checksum == bin_scene.checksum
+    assert [o.name for o in again.obstacles] == [o.name for o in bin_scene.obstacles]
+
+
+def test_ur5_boxes_scene():
+    scene = load_scene("ur5_boxes")
+    assert scene.robot.name == "ur5"
+    assert [o.kind for o in scene.obstacles] == ["box", "box", "box"]
+    checker = CollisionChecker(scene.robot, scene, self_collision=True)
+    assert checker.is_valid(scene.configurations["home"])
