@@ -39,6 +39,8 @@ import hashlib
 import io
 import json
 import os
+import pickle
+import threading
 import time
 import zipfile
 from collections.abc import Callable
@@ -111,6 +113,18 @@ def _check_segments(checker, q_a: np.ndarray, q_b: np.ndarray) -> np.ndarray:
 
 def _check_chunk_in_worker(q_a: np.ndarray, q_b: np.ndarray) -> np.ndarray:
     return _check_segments(_WORKER_CHECKER, q_a, q_b)
+
+
+_CHECKER_CACHE: dict[tuple[str, int], Any] = {}
+
+
+def _check_chunk_cached(token: str, blob: bytes, q_a: np.ndarray, q_b: np.ndarray) -> np.ndarray:
+    """For a caller's executor: unpickle the checker once per worker process and thread."""
+    key = (token, threading.get_ident())
+    checker = _CHECKER_CACHE.get(key)
+    if checker is None:
+        checker = _CHECKER_CACHE[key] = pickle.loads(blob)
+    return _check_segments(checker, q_a, q_b)
 
 
 def _min_clearance(result) -> float:
@@ -441,7 +455,8 @@ class Roadmap:
             executor: where edge checks run; default a process pool over
                 ``os.cpu_count()`` workers (each unpickles the checker once). Any
                 ``concurrent.futures.Executor`` works (e.g. a dask client's
-                ``get_executor()``); it then receives the checker with each chunk.
+                ``get_executor()``); the checker is then pickled once, shipped with each
+                chunk as bytes and unpickled once per worker process (and thread).
                 :class:`SerialExecutor` checks in this process.
             progress: show a tqdm progress bar while checking edges.
             max_samples: give up after drawing this many candidates (default
@@ -958,14 +973,21 @@ def _check_all(checker, V: np.ndarray, pairs: np.ndarray, executor, progress: bo
         workers = getattr(executor, "_max_workers", 1) or 1
     from tqdm.auto import tqdm
 
+    blob = token = None
     try:
         futures = {}
         for s, e in chunks:
             qa, qb = V[pairs[s:e, 0]], V[pairs[s:e, 1]]
             if own_pool and isinstance(executor, cf.ProcessPoolExecutor):
-                futures[executor.submit(_check_chunk_in_worker, qa, qb)] = (s, e)
-            else:
-                futures[executor.submit(_check_segments, checker, qa, qb)] = (s, e)
+                future = executor.submit(_check_chunk_in_worker, qa, qb)
+            elif isinstance(executor, SerialExecutor):
+                future = executor.submit(_check_segments, checker, qa, qb)
+            else:  # a caller's executor: ship the pickled checker, unpickled once per worker
+                if blob is None:
+                    blob = pickle.dumps(checker, protocol=pickle.HIGHEST_PROTOCOL)
+                    token = hashlib.sha256(blob).hexdigest()[:16]
+                future = executor.submit(_check_chunk_cached, token, blob, qa, qb)
+            futures[future] = (s, e)
         with tqdm(total=n, desc="certifying edges", unit="edge", disable=not progress,
                   leave=False) as bar:
             for future in cf.as_completed(futures):

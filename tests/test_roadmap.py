@@ -187,3 +187,232 @@ def test_interrupted_save_keeps_the_previous_file(irb6600, tmp_path, monkeypatch
         roadmap.save(path)
     assert path.read_bytes() == before
     assert sorted(p.name for p in tmp_path.iterdir()) == ["r.npz"]  # no temporary left
+
+
+# ------------------------------------------------- the bin scene, real certified checkers
+DENSE = 2000  # steps of the independent dense-sampling oracle, per edge
+
+
+@pytest.fixture(scope="module")
+def cell():
+    import pinocchio as pin
+
+    from dvc_pin import solve_ik
+    from dvc_pin.camera import PinholeCamera
+    from dvc_pin.collision import CollisionChecker
+    from dvc_pin.scene import load_scene
+    from dvc_pin.visibility import VisibilityChecker
+
+    scene = load_scene("bin_picking")
+    robot = scene.robot
+    collision = CollisionChecker(robot, scene)
+    visibility = VisibilityChecker(robot, PinholeCamera.paper(), frame=scene.camera_frame)
+    target = np.asarray(scene.targets["pick"], float)
+    q_start = np.asarray(scene.configurations["start"], float)
+    # the pick command: the 10 cm tool's tip on the target, pointing down, by IK
+    pick = pin.SE3(np.diag([-1.0, 1.0, -1.0]), target)
+    q_goal = solve_ik(robot, scene.tool_frame, pick, scene.configurations["pick"], restarts=10).q
+    return {"scene": scene, "robot": robot, "collision": collision, "visibility": visibility,
+            "target": target, "q_start": q_start, "q_goal": q_goal}
+
+
+@pytest.fixture(scope="module")
+def eager(cell):
+    from dvc_pin.roadmap import SerialExecutor
+
+    return Roadmap.build(cell["robot"], cell["scene"], cell["collision"], n_vertices=150,
+                         k_neighbours=15, seed=0, executor=SerialExecutor(), progress=False)
+
+
+def _dense_visible(cell, q_a, q_b):
+    """Oracle: the target's image at DENSE + 1 configurations, by FK and Eq. (2)-(3).
+
+    Paper camera (Table I): f / s = 500 px, principal point (0, 0), 640 x 480 image.
+    Returns a boolean per sample: in front of the camera and strictly inside the image.
+    """
+    robot, target = cell["robot"], cell["target"]
+    frame = cell["scene"].camera_frame
+    s = np.linspace(0.0, 1.0, DENSE + 1)
+    out = np.empty(s.size, dtype=bool)
+    for i, si in enumerate(s):
+        pose = robot.fk(q_a + si * (q_b - q_a), frame)
+        X, Y, Z = pose.rotation.T @ (target - pose.translation)
+        if Z <= 0:
+            out[i] = False
+            continue
+        x, y = -500.0 * X / Z, -500.0 * Y / Z
+        out[i] = (-320.0 < x < 320.0) and (-240.0 < y < 240.0)
+    return out
+
+
+def _dense_free(cell, q_a, q_b):
+    """Oracle: the collision clearance at DENSE + 1 configurations is positive everywhere."""
+    collision = cell["collision"]
+    s = np.linspace(0.0, 1.0, DENSE + 1)
+    return np.array([collision.clearance(q_a + si * (q_b - q_a))[0] > 0.0 for si in s])
+
+
+def test_build_statistics_and_structure(eager, cell):
+    stats = eager.stats
+    assert stats.n_vertices == 150 and eager.vertices.shape == (150, 6)
+    assert stats.edges_tried >= stats.edges_kept == eager.graph.number_of_edges() > 150
+    assert stats.rejected_outside_volume > 0 and stats.checks > 0 and stats.distance_queries > 0
+    volume = cell["scene"].sampling_volume
+    for q in eager.vertices:
+        assert np.all(q >= cell["robot"].lower) and np.all(q <= cell["robot"].upper)
+        assert volume.contains(cell["robot"].fk(q, cell["scene"].tool_frame).translation)
+    # brute force: every edge joins a vertex to one of its 15 nearest neighbours
+    V = eager.vertices
+    dist = np.linalg.norm(V[:, None, :] - V[None, :, :], axis=2)
+    np.fill_diagonal(dist, np.inf)
+    nearest = np.argsort(dist, axis=1)[:, :15]
+    for u, v, d in eager.graph.edges(data=True):
+        assert v in nearest[u] or u in nearest[v]
+        assert d["certified"]
+        assert d["weight"] == pytest.approx(np.linalg.norm(eager.vertices[u] - eager.vertices[v]))
+
+
+@pytest.mark.parametrize("lazy", [False, True], ids=["eager", "lazy"])
+def test_planned_path_survives_dense_rechecks(lazy, eager, cell):
+    if lazy:
+        roadmap = Roadmap.build(cell["robot"], cell["scene"], cell["collision"], n_vertices=150,
+                                k_neighbours=15, seed=0, lazy=True, progress=False)
+        assert roadmap.stats.checks == 0
+    else:
+        roadmap = eager
+    result = roadmap.plan(cell["q_start"], cell["q_goal"], cell["target"], cell["visibility"])
+    assert result.success, result.reason
+    assert result.n_trajectories >= 2 and len(result.edge_visibility) == result.n_trajectories
+    np.testing.assert_allclose(result.waypoints[0], cell["q_start"])
+    np.testing.assert_allclose(result.waypoints[-1], cell["q_goal"])
+    for i in range(result.n_trajectories):
+        q_a, q_b = result.waypoints[i], result.waypoints[i + 1]
+        assert result.edge_visibility[i].visible and result.edge_collision[i].collision_free
+        assert _dense_visible(cell, q_a, q_b).all(), f"edge {i} loses the target"
+        assert _dense_free(cell, q_a, q_b).all(), f"edge {i} collides"
+    if lazy:
+        assert all(c.when == "query" for c in result.edge_collision)
+
+
+def test_replanning_happens_and_the_rejected_edge_really_loses_the_target(eager, cell):
+    result = eager.plan(cell["q_start"], cell["q_goal"], cell["target"], cell["visibility"])
+    assert result.success and result.dijkstra_calls > 1 and result.edges_rejected >= 1
+    rejected = [v for v in result.checked if v.kind == "visibility" and not v.passed]
+    assert len(rejected) == result.dijkstra_calls - 1
+    # the first Dijkstra path is the unconstrained shortest one: its failing edge was
+    # rejected, and dense sampling confirms that the target leaves the image on it
+    q = {Roadmap.START: cell["q_start"], Roadmap.GOAL: cell["q_goal"]}
+    first = rejected[0]
+    q_a = q.get(first.u, eager.vertices[first.u] if first.u >= 0 else None)
+    q_b = q.get(first.v, eager.vertices[first.v] if first.v >= 0 else None)
+    assert not _dense_visible(cell, q_a, q_b).all()
+    # the returned path does not use any rejected edge
+    used = {frozenset(e) for e in zip(result.nodes[:-1], result.nodes[1:], strict=True)}
+    assert not used & {frozenset((v.u, v.v)) for v in rejected}
+
+
+def test_restart_scheme_also_plans_in_the_bin(eager, cell):
+    result = eager.plan(cell["q_start"], cell["q_goal"], cell["target"], cell["visibility"],
+                        replan="restart")
+    assert result.success, result.reason
+    for vis in result.edge_visibility:
+        assert vis.visible
+
+
+def test_same_seed_same_roadmap_serial_and_process_pool(cell):
+    from concurrent.futures import ProcessPoolExecutor
+
+    from dvc_pin.roadmap import SerialExecutor
+
+    args = (cell["robot"], cell["scene"], cell["collision"])
+    kw = {"n_vertices": 60, "k_neighbours": 8, "seed": 5, "progress": False}
+    serial = Roadmap.build(*args, executor=SerialExecutor(), **kw)
+    pooled = Roadmap.build(*args, workers=2, **kw)  # the default pool, checker per worker
+    with ProcessPoolExecutor(max_workers=2) as executor:  # a caller's executor
+        given = Roadmap.build(*args, executor=executor, **kw)
+    other = Roadmap.build(*args, executor=SerialExecutor(), **{**kw, "seed": 6})
+    def exact(roadmap):  # everything but the clearances, which coal's warm-started GJK
+        # reproduces only to the last bits when the queries come in another order
+        return sorted((u, v, d["weight"], d["certified"], d["evaluations"], d["distance_queries"])
+                      for u, v, d in roadmap.graph.edges(data=True))
+
+    def clearances(roadmap):
+        return np.array([d["min_clearance"] for *_, d in sorted(roadmap.graph.edges(data=True))])
+
+    for roadmap in (pooled, given):
+        np.testing.assert_array_equal(roadmap.vertices, serial.vertices)
+        assert exact(roadmap) == exact(serial)
+        np.testing.assert_allclose(clearances(roadmap), clearances(serial), rtol=0, atol=1e-9)
+        assert roadmap.checksum == serial.checksum
+    assert pooled.stats.workers == 2
+    assert not np.array_equal(other.vertices, serial.vertices)
+
+
+def test_save_load_round_trip_and_refusals(eager, cell, tmp_path):
+    from dvc_pin import load_robot
+    from dvc_pin.scene import load_scene
+
+    path = eager.save(tmp_path / "bin.npz")
+    loaded = Roadmap.load(path, cell["robot"], cell["scene"])  # builds its own checker
+    np.testing.assert_array_equal(loaded.vertices, eager.vertices)
+    assert sorted(loaded.graph.edges(data=True)) == sorted(eager.graph.edges(data=True))
+    assert loaded.checksum == eager.checksum and loaded.stats == eager.stats
+    a = eager.plan(cell["q_start"], cell["q_goal"], cell["target"], cell["visibility"])
+    b = loaded.plan(cell["q_start"], cell["q_goal"], cell["target"], cell["visibility"])
+    assert a.nodes == b.nodes and a.dijkstra_calls == b.dijkstra_calls
+
+    # the same cell with the bin moved 10 cm: another scene, refused
+    text = cell["scene"].path.read_text().replace("xyz: [1.80, 0.0, 0.0]", "xyz: [1.90, 0.0, 0.0]")
+    assert "1.90, 0.0, 0.0" in text
+    moved = tmp_path / "moved_bin.yaml"
+    moved.write_text(text)
+    other_scene = load_scene(moved)
+    with pytest.raises(RoadmapFileError, match="scene"):
+        Roadmap.load(path, other_scene.robot, other_scene)
+    with pytest.raises(RoadmapFileError, match="robot"):
+        Roadmap.load(path, load_robot("ur5"), cell["scene"])
+
+
+def test_bad_start_goal_and_target(eager, cell):
+    robot, collision, visibility = cell["robot"], cell["collision"], cell["visibility"]
+    q_start, q_goal, target = cell["q_start"], cell["q_goal"], cell["target"]
+    # start in collision: the arm reaching down through the bin's wall
+    rng = np.random.default_rng(0)
+    q_bad = next(q for q in (robot.random_configuration(rng) for _ in range(10_000))
+                 if not collision.is_valid(q))
+    result = eager.plan(q_bad, q_goal, target, visibility)
+    assert not result.success and "start configuration is in collision" in result.reason
+    assert result.dijkstra_calls == 0 and result.waypoints.shape == (0, 6)
+    # goal outside the joint limits: an error naming the joint
+    q_out = q_goal.copy()
+    q_out[1] = robot.upper[1] + 0.1
+    with pytest.raises(ConfigurationError, match="joint_2"):
+        eager.plan(q_start, q_out, target, visibility)
+    # target behind the camera at the start
+    pose = robot.fk(q_start, cell["scene"].camera_frame)
+    behind = pose.translation - 0.5 * pose.rotation[:, 2]
+    result = eager.plan(q_start, q_goal, behind, visibility)
+    assert not result.success and "not visible at the start" in result.reason
+
+
+def test_binpick_command_writes_the_figure_and_the_path(tmp_path, capsys):
+    import json
+
+    from dvc_pin.cli import main
+
+    out = tmp_path / "binpick"
+    roadmap_file = tmp_path / "rm.npz"
+    argv = ["binpick", "--vertices", "80", "--neighbours", "10", "--seed", "0", "--workers", "1",
+            "--no-progress", "--out", str(out), "--roadmap", str(roadmap_file)]
+    assert main(argv) == 0
+    text = capsys.readouterr().out
+    assert "Dijkstra calls" in text and "trajectories" in text and "roadmap saved" in text
+    path = json.loads((out / "path.json").read_text())
+    assert path["success"] and path["trajectories"] == len(path["waypoints"]) - 1 >= 1
+    assert all(e["visible"] and e["collision_free"] for e in path["edges"])
+    png = (out / "image_trajectory.png").read_bytes()
+    assert png[:8] == b"\x89PNG\r\n\x1a\n" and len(png) > 10_000
+    assert main(argv) == 0  # the second run loads the roadmap it saved
+    assert "roadmap loaded" in capsys.readouterr().out
+    assert main(["binpick", "--start", "nowhere", "--out", str(out)]) == 2
+    assert "no configuration 'nowhere'" in capsys.readouterr().err

@@ -1,0 +1,240 @@
+"""``dvc-pin binpick``: the paper's bin-picking demo (§V-B, Figs. 8 and 9).
+
+Builds (or loads) a roadmap of certified collision-free edges for the IRB6600 cell of
+``scenes/bin_picking.yaml``, turns the pick command for the 10 cm tool into the goal
+configuration by IK, and plans a path from the start above the bin along which the pick
+point never leaves the camera's image. Prints the roadmap's statistics, the Dijkstra
+calls (the paper: 16), the trajectories of the path (the paper: 3), every edge checked
+with its certified verdicts, and timings; writes ``image_trajectory.png`` (Fig. 9: the
+target's image trajectory, ending at the image centre because the tool lies on the
+optical axis) and ``path.json`` into the output folder.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from pathlib import Path
+
+import numpy as np
+
+from dvc_pin.errors import BadParameterError, RoadmapFileError
+
+
+def register(subparsers) -> None:
+    """Add the ``binpick`` subcommand."""
+    parser = subparsers.add_parser(
+        "binpick",
+        help="plan a collision-free, target-in-view path to a pick in the bin (paper §V-B)",
+        description=__doc__.split("\n\n")[1],
+    )
+    parser.add_argument("--scene", default="bin_picking", help="scene name or YAML file")
+    parser.add_argument("--vertices", type=int, default=1000, help="roadmap vertices (paper: 1000)")
+    parser.add_argument(
+        "--neighbours", type=int, default=100, help="nearest neighbours per vertex (paper: 100)"
+    )
+    parser.add_argument("--seed", type=int, default=0, help="sampling seed")
+    parser.add_argument(
+        "--lazy", action="store_true", help="certify edges on first use instead of at build time"
+    )
+    parser.add_argument(
+        "--replan", choices=("paper", "restart"), default="paper",
+        help="after a failing edge, search again from its first vertex (paper) or the start",
+    )
+    parser.add_argument("--start", default="start", help="named configuration of the scene")
+    parser.add_argument("--target", default="pick", help="named target of the scene")
+    parser.add_argument(
+        "--workers", type=int, default=None, help="processes checking edges (default: all cores)"
+    )
+    parser.add_argument(
+        "--roadmap", type=Path, default=None,
+        help="roadmap file: loaded if it matches robot, scene and options, else built and saved",
+    )
+    parser.add_argument(
+        "--out", type=Path, default=Path("out/binpick"), help="output folder (default out/binpick)"
+    )
+    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+    parser.set_defaults(func=run)
+
+
+def _pick_goal(scene, target: np.ndarray, q_start: np.ndarray):
+    """The pick command: the tool's tip on the target, pointing straight down, by IK."""
+    import pinocchio as pin
+
+    from dvc_pin.ik import solve_ik
+
+    # tool z (the optical axis) = world -z; tool x = world -x (as the scene's start)
+    rotation = np.diag([-1.0, 1.0, -1.0])
+    pose = pin.SE3(rotation, np.asarray(target, dtype=float))
+    q_init = scene.configurations.get("pick", q_start)
+    return solve_ik(scene.robot, scene.tool_frame, pose, q_init, restarts=50, seed=0)
+
+
+def _name(node: int) -> str:
+    """A roadmap vertex's label: ``start``, ``goal`` or ``v<id>``."""
+    return {-1: "start", -2: "goal"}.get(int(node), f"v{node}")
+
+
+def _fmt_q(q: np.ndarray) -> str:
+    return "[" + ", ".join(f"{x:+.4f}" for x in q) + "]"
+
+
+def run(args: argparse.Namespace) -> int:
+    """Build or load the roadmap, plan, print, and write the figure and the path."""
+    from dvc_pin.camera import PinholeCamera
+    from dvc_pin.collision import CollisionChecker
+    from dvc_pin.roadmap import Roadmap, SerialExecutor
+    from dvc_pin.scene import load_scene
+    from dvc_pin.visibility import VisibilityChecker
+
+    t_all = time.perf_counter()
+    if args.vertices < 2 or args.neighbours < 1:
+        raise BadParameterError("--vertices must be >= 2 and --neighbours >= 1")
+    scene = load_scene(args.scene)
+    robot = scene.robot
+    if args.start not in scene.configurations:
+        raise BadParameterError(
+            f"scene {scene.name!r} has no configuration {args.start!r}: "
+            f"it has {', '.join(scene.configurations) or 'none'}"
+        )
+    if args.target not in scene.targets:
+        raise BadParameterError(
+            f"scene {scene.name!r} has no target {args.target!r}: it has {', '.join(scene.targets)}"
+        )
+    q_start = np.asarray(scene.configurations[args.start], dtype=float)
+    target = np.asarray(scene.targets[args.target], dtype=float)
+    camera = PinholeCamera.paper()
+    visibility = VisibilityChecker(robot, camera, frame=scene.camera_frame)
+    collision = CollisionChecker(robot, scene)
+
+    t = time.perf_counter()
+    ik = _pick_goal(scene, target, q_start)
+    t_ik = time.perf_counter() - t
+    q_goal = ik.q
+    print(f"scene {scene.name}: robot {robot.name}, camera frame {scene.camera_frame!r}, "
+          f"tool frame {scene.tool_frame!r}")
+    print(f"target {args.target!r} at {np.round(target, 4).tolist()} m (world)")
+    print(f"start {args.start!r}: {_fmt_q(q_start)} rad")
+    print(f"goal by IK (tool tip on the target, pointing down): {_fmt_q(q_goal)} rad, "
+          f"residual {ik.position_error:.1e} m / {ik.rotation_error:.1e} rad, "
+          f"{ik.attempts} attempt(s), {t_ik * 1e3:.0f} ms")
+
+    roadmap = None
+    options = {"n_vertices": args.vertices, "k_neighbours": args.neighbours, "seed": args.seed,
+               "lazy": bool(args.lazy)}
+    if args.roadmap is not None and args.roadmap.is_file():
+        try:
+            roadmap = Roadmap.load(args.roadmap, robot, scene, collision_checker=collision)
+            if any(roadmap.params.get(k) != v for k, v in options.items()):
+                print(f"roadmap {args.roadmap} was built with other options; rebuilding")
+                roadmap = None
+            else:
+                print(f"roadmap loaded from {args.roadmap}")
+        except RoadmapFileError as exc:
+            print(f"cannot use {args.roadmap}: {exc}; rebuilding")
+            roadmap = None
+    if roadmap is None:
+        executor = SerialExecutor() if args.workers == 1 else None
+        roadmap = Roadmap.build(
+            robot, scene, collision, n_vertices=args.vertices, k_neighbours=args.neighbours,
+            seed=args.seed, lazy=args.lazy, executor=executor, progress=not args.no_progress,
+            workers=args.workers,
+        )
+        if args.roadmap is not None:
+            roadmap.save(args.roadmap)
+            print(f"roadmap saved to {args.roadmap}")
+    print("roadmap:", roadmap)
+    for line in roadmap.stats.summary().splitlines():
+        print("  " + line)
+
+    result = roadmap.plan(q_start, q_goal, target, visibility, replan=args.replan)
+    print(f"\nquery (replan={args.replan!r}):")
+    print(f"  Dijkstra calls: {result.dijkstra_calls} (paper: 16)")
+    print(f"  edges rejected: {result.edges_rejected}")
+    connect = [v for v in result.checked if v.kind == "connect"]
+    if connect:
+        for end, label in ((Roadmap.START, "start"), (Roadmap.GOAL, "goal")):
+            mine = [v for v in connect if v.u == end]
+            print(f"  {label} joined to the roadmap by {sum(v.passed for v in mine)} of "
+                  f"{len(mine)} nearest vertices (edges certified collision-free, "
+                  f"{sum(v.evaluations for v in mine)} Eq. (1) tests)")
+    others = [v for v in result.checked if v.kind != "connect"]
+    print(f"  path edges checked ({len(others)}), in order:")
+    for verdict in others:
+        status = "certified" if verdict.passed else "REJECTED"
+        extra = f" ({verdict.reason})" if verdict.reason else ""
+        print(f"    {_name(verdict.u):>5} -> {_name(verdict.v):<5} {verdict.kind:<10} {status:<9} "
+              f"{verdict.evaluations:>6} Eq. (1) tests{extra}")
+    args.out.mkdir(parents=True, exist_ok=True)
+    png = args.out / "image_trajectory.png"
+    path_json = args.out / "path.json"
+    payload = {
+        "scene": scene.name, "robot": robot.name, "target": target.tolist(),
+        "q_start": q_start.tolist(), "q_goal": q_goal.tolist(), "replan": args.replan,
+        "success": result.success, "reason": result.reason,
+        "dijkstra_calls": result.dijkstra_calls, "edges_rejected": result.edges_rejected,
+        "trajectories": result.n_trajectories, "nodes": list(result.nodes),
+        "waypoints": result.waypoints.tolist(), "timings_s": result.timings,
+        "roadmap": {**roadmap.params, "edges": roadmap.graph.number_of_edges(),
+                    "build_time_s": roadmap.stats.time_total_s},
+        "edges": [],
+    }
+    if not result.success:
+        path_json.write_text(json.dumps(payload, indent=2))
+        print(f"\nno path: {result.reason}")
+        print(f"wrote {path_json}")
+        return 1
+
+    print(f"\npath: {result.n_trajectories} trajectories (paper: 3), waypoints:")
+    for n, q in zip(result.nodes, result.waypoints, strict=True):
+        print(f"  {_name(n):>6} {_fmt_q(q)}")
+    print("  edge          visibility (Eq. (1) tests, min clearance)  collision (tests, queries, when)")
+    trajectory = []
+    for i, (vis, col) in enumerate(zip(result.edge_visibility, result.edge_collision, strict=True)):
+        print(f"  {i:>2}: {i}->{i + 1}    visible={vis.visible} ({vis.evaluations}, "
+              f"{vis.min_clearance:.4f} m)    collision_free={col.collision_free} "
+              f"({col.evaluations}, {col.distance_queries}, {col.when})")
+        payload["edges"].append({
+            "visible": bool(vis.visible), "visibility_evaluations": int(vis.evaluations),
+            "visibility_min_clearance_m": float(vis.min_clearance),
+            "collision_free": bool(col.collision_free), "collision_evaluations": col.evaluations,
+            "distance_queries": col.distance_queries, "collision_certified_at": col.when,
+        })
+        trajectory.append(visibility.image_trajectory(
+            result.waypoints[i], result.waypoints[i + 1], target, n=200))
+    end_px = trajectory[-1][-1]
+    print(f"  target at the goal: image ({end_px[0]:+.2f}, {end_px[1]:+.2f}) px "
+          "(the image centre is (0, 0))")
+    timing = ", ".join(f"{k} {v:.3f} s" for k, v in result.timings.items())
+    print(f"timings: {timing}")
+    path_json.write_text(json.dumps(payload, indent=2))
+    _figure(np.concatenate(trajectory), [tr[0] for tr in trajectory] + [end_px], camera, result,
+            png)
+    print(f"wrote {png} and {path_json} ({time.perf_counter() - t_all:.1f} s in all)")
+    return 0
+
+
+def _figure(points: np.ndarray, waypoints_px, camera, result, path: Path) -> None:
+    """Fig. 9: the target's image trajectory along the path, waypoints marked."""
+    import matplotlib
+
+    matplotlib.use("Agg", force=False)
+    from matplotlib.figure import Figure
+
+    from dvc_pin.plots import plot_image_trajectory
+
+    fig = Figure(figsize=(6.4, 5.2))
+    ax = fig.add_subplot(1, 1, 1)
+    plot_image_trajectory(
+        points, camera, ax,
+        title=(f"Target in the image: {result.n_trajectories} trajectories, "
+               f"{result.dijkstra_calls} Dijkstra calls"),
+    )
+    wp = np.asarray(waypoints_px)
+    ax.plot(wp[:, 0], wp[:, 1], "o", color="black", ms=4, label="waypoints", zorder=5)
+    ax.plot(wp[-1, 0], wp[-1, 1], "*", color="tab:red", ms=12, label="goal (tool on target)",
+            zorder=6)
+    ax.legend(loc="lower right", fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
