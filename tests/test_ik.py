@@ -58,19 +58,26 @@ def test_unreachable_pose_raises_with_the_residual(name, request):
     assert "residual" in str(err) and "m" in str(err)
 
 
-def test_pose_reachable_only_outside_the_limits_is_refused(irb6600):
-    # The same pose as q with joint_3 beyond its upper limit: within the limits the arm
-    # cannot fold that way, so the solver must fail rather than return q outside the box.
-    q = np.array([0.0, 0.2, 1.0472, 0.0, 0.5, 0.0])
-    target = irb6600.fk(np.array([0.0, 0.2, 1.55, 0.0, 0.5, 0.0]), "tool0")  # fk does not clip
-    # With the true limit (1.0472) the solution may only be an elbow-down one or none.
-    try:
-        result = solve_ik(irb6600, "tool0", target, q, restarts=10)
-    except IKError:
-        return
-    assert result.q[2] <= irb6600.upper[2]
-    position, rotation = _pose_error(irb6600, result.q, "tool0", target)
-    assert position <= 1e-6 and rotation <= 1e-6
+@pytest.mark.parametrize("name", ["irb6600", "ur5"])
+def test_pose_reachable_only_outside_the_limits_is_refused(name, request):
+    # Joint limits narrowed to +-0.1 rad around q0; the pose of q0 with joint 1 (the base
+    # axis) turned by 0.5 rad needs the tool's azimuth to change by 0.5 rad, which no
+    # configuration in the box gives. The solver must raise, not return q outside the box.
+    robot = request.getfixturevalue(name).copy()
+    q0 = np.array([0.0, 0.2, 0.4, 0.3, 0.5, 0.1])
+    robot.model.lowerPositionLimit[:] = q0 - 0.1
+    robot.model.upperPositionLimit[:] = q0 + 0.1
+    q_far = q0.copy()
+    q_far[0] += 0.5
+    target = robot.fk(q_far, "tool0")  # fk does not clip to the limits
+    with pytest.raises(IKError) as info:
+        solve_ik(robot, "tool0", target, q0, restarts=5)
+    assert info.value.position_error > 1e-3
+    # and inside the box the same solver reaches what is reachable
+    inside = robot.fk(q0 + 0.05, "tool0")
+    result = solve_ik(robot, "tool0", inside, q0, restarts=5)
+    assert np.all(result.q >= robot.lower - 1e-12) and np.all(result.q <= robot.upper + 1e-12)
+    assert max(_pose_error(robot, result.q, "tool0", inside)) <= 1e-6
 
 
 def test_bad_input(irb6600):
