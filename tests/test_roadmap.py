@@ -416,3 +416,29 @@ def test_binpick_command_writes_the_figure_and_the_path(tmp_path, capsys):
     assert "roadmap loaded" in capsys.readouterr().out
     assert main(["binpick", "--start", "nowhere", "--out", str(out)]) == 2
     assert "no configuration 'nowhere'" in capsys.readouterr().err
+
+
+def test_other_samplers_and_bad_build_arguments(cell):
+    robot, scene, collision = cell["robot"], cell["scene"], cell["collision"]
+    poses = Roadmap.build(robot, scene, collision, n_vertices=12, k_neighbours=4, seed=1,
+                          sampler="poses", lazy=True, progress=False)
+    for q in poses.vertices:
+        assert np.all(q >= robot.lower) and np.all(q <= robot.upper) and collision.is_valid(q)
+        assert scene.sampling_volume.contains(robot.fk(q, scene.tool_frame).translation)
+
+    def home_cloud(robot, scene, rng, n):  # a caller's sampler: near the scene's start
+        q = cell["q_start"] + rng.normal(0.0, 0.05, size=(n, robot.nq))
+        return q, n
+
+    mine = Roadmap.build(robot, scene, collision, n_vertices=10, k_neighbours=3, seed=0,
+                         sampler=home_cloud, lazy=True, progress=False)
+    assert np.abs(mine.vertices - cell["q_start"]).max() < 0.5
+    assert mine.params["sampler"].endswith("home_cloud")
+    with pytest.raises(BadParameterError, match="sampler"):
+        Roadmap.build(robot, scene, collision, n_vertices=10, sampler="grid")
+    with pytest.raises(BadParameterError, match="n_vertices"):
+        Roadmap.build(robot, scene, collision, n_vertices=1)
+    with pytest.raises(BadParameterError, match="k_neighbours"):
+        Roadmap.build(robot, scene, collision, n_vertices=10, k_neighbours=0)
+    with pytest.raises(BadParameterError, match="valid vertices"):
+        Roadmap.build(robot, scene, collision, n_vertices=10, max_samples=50, progress=False)
