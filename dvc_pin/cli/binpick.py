@@ -54,6 +54,10 @@ def register(subparsers) -> None:
     parser.add_argument(
         "--out", type=Path, default=Path("out/binpick"), help="output folder (default out/binpick)"
     )
+    parser.add_argument(
+        "--all-edges", action="store_true",
+        help="also list each start/goal connection edge (default: a count per end)",
+    )
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     parser.set_defaults(func=run)
 
@@ -159,8 +163,9 @@ def run(args: argparse.Namespace) -> int:
             print(f"  {label} joined to the roadmap by {sum(v.passed for v in mine)} of "
                   f"{len(mine)} nearest vertices (edges certified collision-free, "
                   f"{sum(v.evaluations for v in mine)} Eq. (1) tests)")
-    others = [v for v in result.checked if v.kind != "connect"]
-    print(f"  path edges checked ({len(others)}), in order:")
+    others = [v for v in result.checked if args.all_edges or v.kind != "connect"]
+    what = "edges" if args.all_edges else "path edges"
+    print(f"  {what} checked ({len(others)}), in order:")
     for verdict in others:
         status = "certified" if verdict.passed else "REJECTED"
         extra = f" ({verdict.reason})" if verdict.reason else ""
