@@ -53,6 +53,8 @@ SIGHT_OK_COLOR = (0.05, 0.75, 0.15)  # green
 SIGHT_FAIL_COLOR = (0.95, 0.05, 0.05)  # red
 ROADMAP_COLOR = (0.35, 0.25, 0.6)  # violet
 COLLISION_COLOR = (1.0, 0.55, 0.1, 1.0)  # the robot's collision geometry, orange
+MESH_COLOR = (0.68, 0.72, 0.78, 1.0)  # mesh links whose URDF gives no colour, steel grey
+_PIN_DEFAULT_MESH_COLOR = (0.9, 0.9, 0.9, 1.0)  # what Pinocchio gives a link without colour
 BACKGROUND_TOP = (0.97, 0.97, 0.98)
 BACKGROUND_BOTTOM = (0.72, 0.73, 0.76)
 
@@ -211,6 +213,7 @@ class Viewer:
             rootNodeName="robot",
             collision_color=list(COLLISION_COLOR) if geometry == "collision" else None,
         )
+        self._replace_mesh_files()
         self._viz.displayCollisions(geometry == "collision")
         self._viz.displayVisuals(geometry == "visual")
         self._background()
@@ -222,6 +225,7 @@ class Viewer:
         self.target: np.ndarray | None = None
         self._frustum_depth: float | None = None
         self._sight_failed = False
+        self._path_configurations = np.empty((0, robot.nq))
         if scene is not None:
             self.show_obstacles(getattr(scene, "obstacles", ()))
             start = getattr(scene, "configurations", {}).get("start")
@@ -270,16 +274,51 @@ class Viewer:
         _, mg = _meshcat()
         n = int(np.ceil(half_size / spacing))
         ticks = spacing * np.arange(-n, n + 1)
-        end = ticks[-1]
+        # each line cut into cell-long pieces: a segment reaching behind the browser's
+        # camera is dropped whole by some WebGL implementations (SwiftShader)
         segments = []
         for t in ticks:
-            segments += [[t, -end, 0.0], [t, end, 0.0], [-end, t, 0.0], [end, t, 0.0]]
+            for a, b in zip(ticks[:-1], ticks[1:], strict=True):
+                segments += [[t, a, 0.0], [t, b, 0.0], [a, t, 0.0], [b, t, 0.0]]
         self._vis["floor"].set_object(
             mg.LineSegments(
                 mg.PointsGeometry(np.asarray(segments, dtype=np.float32).T),
                 mg.LineBasicMaterial(color=0x8A8D94),
             )
         )
+
+    def _replace_mesh_files(self) -> None:
+        """Draw mesh-file geometry from the triangles coal loaded, in one colour per link.
+
+        Meshcat's Collada (.dae) loader drops the parts of multi-material files (the
+        UR arms' joint housings, for one) and ignores a colour given for them; the
+        triangles coal read from the same file (through assimp, node transforms
+        applied) are what the collision check uses, and they draw whole. Geometry with
+        a mesh scale other than 1 keeps Pinocchio's loader (coal's triangles are
+        scaled already, the node transform would scale them twice).
+        """
+        import coal
+        from pinocchio.visualize.meshcat_visualizer import loadMesh
+
+        _, mg = _meshcat()
+        models = (
+            (self._viz.visual_model, pin.GeometryType.VISUAL, None),
+            (self._viz.collision_model, pin.GeometryType.COLLISION, COLLISION_COLOR),
+        )
+        for gmodel, gtype, override in models:
+            for gobj in gmodel.geometryObjects:
+                if not isinstance(gobj.geometry, coal.BVHModelBase):
+                    continue
+                if not np.allclose(gobj.meshScale, 1.0):
+                    continue
+                color = np.asarray(override if override is not None else gobj.meshColor)
+                if override is None and np.allclose(color, _PIN_DEFAULT_MESH_COLOR):
+                    color = np.asarray(MESH_COLOR)
+                material = mg.MeshLambertMaterial(
+                    color=_hex(color), opacity=float(color[3]), transparent=float(color[3]) < 1.0
+                )
+                node = self._vis[self._viz.getViewerNodeName(gobj, gtype)]
+                node.set_object(loadMesh(gobj.geometry), material)
 
     def _neutral(self) -> np.ndarray:
         return np.clip(np.zeros(self.robot.nq), self.robot.lower, self.robot.upper)
@@ -536,10 +575,25 @@ class Viewer:
                 node["edges"].set_object(
                     mg.LineSegments(
                         mg.PointsGeometry(np.asarray(segments, dtype=np.float32).T),
-                        mg.LineBasicMaterial(color=_hex(np.asarray(ROADMAP_COLOR) * 1.3)),
+                        mg.LineBasicMaterial(
+                            color=_hex(ROADMAP_COLOR), opacity=0.25, transparent=True
+                        ),
                     )
                 )
         return drawn
+
+    def set_visible(self, group: str, visible: bool = True) -> None:
+        """Show or hide a group of drawn things.
+
+        Args:
+            group: ``"robot"``, ``"scene"``, ``"camera"`` (the frustum), ``"target"``,
+                ``"sight"``, ``"roadmap"``, ``"path"`` or ``"floor"``.
+            visible: show (True) or hide (False).
+        """
+        groups = ("robot", "scene", "camera", "target", "sight", "roadmap", "path", "floor")
+        if group not in groups:
+            raise BadParameterError(f"group must be one of {groups}, got {group!r}")
+        self._vis[group].set_property("visible", bool(visible))
 
     def show_path_trace(self, waypoints: Any, *, samples_per_segment: int = 20) -> None:
         """Draw the tool's path through ``waypoints`` (joint-space straight segments)."""
@@ -669,6 +723,7 @@ class Viewer:
                         frame["sight"][name].set_property("visible", "boolean", on)
         # the still scene is the first frame (what a page shows before play)
         self._sight_failed = bool(failed[0])
+        self._path_configurations = qs[:: max(1, len(qs) // 40)]
         self.show(waypoints[0])
         self._vis.set_animation(animation, play=play, repetitions=int(repetitions))
         return len(qs)
@@ -692,14 +747,16 @@ class Viewer:
             "position", [float(offset[0]), float(offset[2]), float(-offset[1])]
         )
 
-    def frame_all(self, *, direction: Any = (0.55, -1.0, 0.5), margin: float = 1.0) -> None:
+    def frame_all(self, *, direction: Any = (0.55, -1.0, 0.5), margin: float = 1.1) -> None:
         """Point the browser's camera so the robot, obstacles, target and frustum fit.
+
+        The robot is taken at its current configuration and along the last animated path.
 
         Args:
             direction: from the centre of the drawn things towards the viewpoint (world).
             margin: > 1 leaves a border around them.
         """
-        points = [self._robot_points(self.q)]
+        points = [self._robot_points(q) for q in (self.q, *self._path_configurations)]
         if self.target is not None:
             points.append(self.target[None])
         if self._frustum_depth is not None and self.camera is not None:
@@ -715,7 +772,7 @@ class Viewer:
         points = np.vstack(points)
         lo, hi = points.min(axis=0), points.max(axis=0)
         centre = 0.5 * (lo + hi)
-        radius = max(0.5 * float(np.linalg.norm(hi - lo)), 0.3)
+        radius = max(0.5 * float(np.linalg.norm(hi - lo)), 0.3) + 0.1  # + link thickness
         direction = np.asarray(direction, dtype=float)
         direction = direction / np.linalg.norm(direction)
         half_fov = np.radians(75.0) / 2  # meshcat's default vertical field of view

@@ -186,3 +186,15 @@ def test_colour_classes_are_not_seen_where_the_objects_are_absent(tmp_path):
     assert counts["robot"] > 0.02 * total, counts
     assert counts["bin"] < 1e-4 * total and counts["frustum"] < 1e-4 * total, counts
     assert counts["target"] < 5, counts
+
+
+def test_a_mesh_robot_is_drawn_whole(tmp_path):
+    """The UR5's visual meshes (Collada files) are drawn, in the viewer's steel grey."""
+    from dvc_pin import load_robot
+
+    with Viewer(load_robot("ur5")) as viewer:
+        viewer.show([0.0, -1.5708, 1.5708, -1.5708, -1.5708, 0.0])
+        viewer.frame_all()
+        image = screenshot(viewer.url, SHOTS / "ur5_visual.png", tmp_path)
+    steel = (image[..., 2] - image[..., 0]) > 0.04  # bluish grey; the floor and sky are neutral
+    assert steel.mean() > 0.01, f"the UR5 covers {steel.mean():.2%} of the page"
