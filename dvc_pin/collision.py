@@ -387,24 +387,20 @@ class CollisionChecker:
         return d
 
     def __reduce__(self):  # picklable for process pools: rebuilt from its inputs
-        return (
-            _rebuild_checker,
-            (
-                self.robot,
-                self.scene,
-                self.scene is not None and self.robot is self.scene.robot,
-                dict(
-                    self_collision=self.self_collision,
-                    srdf=self.srdf,
-                    padding=self.padding,
-                    bound=self.bound,
-                    tolerance=self.tolerance,
-                    max_evaluations=self.max_evaluations,
-                    convex_hulls=self.convex_hulls,
-                    try_tight=self.try_tight,
-                ),
-            ),
+        # A checker on its scene's robot pickles as the scene's path (the scene reloads
+        # its robot): far smaller than a pickled Robot with its meshes.
+        on_scene_robot = self.scene is not None and self.robot is self.scene.robot
+        options = dict(
+            self_collision=self.self_collision,
+            srdf=self.srdf,
+            padding=self.padding,
+            bound=self.bound,
+            tolerance=self.tolerance,
+            max_evaluations=self.max_evaluations,
+            convex_hulls=self.convex_hulls,
+            try_tight=self.try_tight,
         )
+        return (_rebuild_checker, (None if on_scene_robot else self.robot, self.scene, options))
 
     def __repr__(self) -> str:
         return (
@@ -413,7 +409,5 @@ class CollisionChecker:
         )
 
 
-def _rebuild_checker(robot, scene, robot_is_scene_robot, options):
-    if robot_is_scene_robot:
-        robot = scene.robot
-    return CollisionChecker(robot, scene, **options)
+def _rebuild_checker(robot, scene, options):
+    return CollisionChecker(scene.robot if robot is None else robot, scene, **options)

@@ -119,7 +119,8 @@ def support_points(geometry, placement: pin.SE3, max_vertices: int = 16) -> tupl
             vertices = np.array(geometry.vertices(), dtype=float).reshape(-1, 3)
         if len(vertices) > max_vertices:  # the vertices' bounding box in the geometry frame
             lo, hi = vertices.min(0), vertices.max(0)
-            vertices = np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])
+            corners = [(x, y, z) for x in (0, 1) for y in (0, 1) for z in (0, 1)]
+            vertices = np.array([[(lo, hi)[c][i] for i, c in enumerate(k)] for k in corners])
         local, radius = vertices, 0.0
     else:
         raise BadParameterError(

@@ -1,0 +1,395 @@
+"""The certified collision check (dvc_pin/collision.py) and its bounds (collision_bounds.py)."""
+
+from __future__ import annotations
+
+import pickle
+
+import coal
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from dvc_pin import (
+    BadParameterError,
+    CollisionChecker,
+    ConfigurationError,
+    load_robot,
+    load_scene,
+)
+from dvc_pin.collision_bounds import hop_lengths, path_joints, support_points, tent_integral
+
+
+# ---------------------------------------------------------------- helpers
+def _fibonacci_sphere(n: int) -> np.ndarray:
+    i = np.arange(n) + 0.5
+    phi = np.arccos(1 - 2 * i / n)
+    theta = np.pi * (1 + 5**0.5) * i
+    return np.c_[np.cos(theta) * np.sin(phi), np.sin(theta) * np.sin(phi), np.cos(phi)]
+
+
+def _surface_points(geometry, placement: pin.SE3) -> np.ndarray:
+    """Points on the real geometry (box vertices, cylinder rims, capsule caps, hull vertices)."""
+    if isinstance(geometry, coal.Box):
+        h = np.asarray(geometry.halfSide)
+        local = np.array([[a, b, c] for a in (-1, 1) for b in (-1, 1) for c in (-1, 1)]) * h
+    elif isinstance(geometry, coal.Cylinder):
+        t = np.linspace(0, 2 * np.pi, 24, endpoint=False)
+        ring = np.c_[geometry.radius * np.cos(t), geometry.radius * np.sin(t)]
+        h = geometry.halfLength
+        local = np.r_[np.c_[ring, np.full(24, -h)], np.c_[ring, np.full(24, h)]]
+    elif isinstance(geometry, coal.Capsule):
+        cap = geometry.radius * _fibonacci_sphere(40)
+        local = np.r_[cap + [0, 0, geometry.halfLength], cap - [0, 0, geometry.halfLength]]
+    elif isinstance(geometry, coal.Sphere):
+        local = geometry.radius * _fibonacci_sphere(40)
+    elif isinstance(geometry, coal.ConvexBase):
+        local = np.array(geometry.points())
+    else:
+        raise TypeError(type(geometry))
+    return local @ placement.rotation.T + placement.translation
+
+
+def _segments(robot, rng, n):
+    """Half over the whole joint range, half short ones."""
+    out = []
+    for i in range(n):
+        q_a = robot.random_configuration(rng)
+        if i % 2:
+            q_b = robot.random_configuration(rng)
+        else:
+            q_b = np.clip(q_a + rng.normal(0, 0.25, robot.nq), robot.lower, robot.upper)
+        out.append((q_a, q_b))
+    return out
+
+
+def _far_obstacle_scene(robot):
+    """A duck-typed scene with one far sphere, so every moving geometry gets a world channel."""
+
+    class _Obstacle:
+        name = "far"
+        placement = pin.SE3(np.eye(3), np.array([50.0, 0, 0]))
+        geometry = coal.Sphere(0.1)
+
+    class _Scene:
+        obstacles = (_Obstacle(),)
+
+    return _Scene()
+
+
+# ------------------------------------------------------------------ bounds
+@pytest.mark.parametrize(("name", "n_segments"), [("irb6600", 300), ("ur5", 300), ("panda", 120)])
+def test_bounds_exceed_measured_travel(name, n_segments):
+    """ℓ (config-independent and segment) ≥ the travel of points on each geometry, world and self."""
+    robot = load_robot(name)
+    checker = CollisionChecker(robot, _far_obstacle_scene(robot), self_collision=True)
+    b = checker.bounds
+    model, data, gm = checker.model, checker.model.createData(), checker.geometry_model
+    n_robot = checker._n_robot
+    points = [_surface_points(g.geometry, g.placement) for g in gm.geometryObjects[:n_robot]]
+    joints = [g.parentJoint for g in gm.geometryObjects[:n_robot]]
+    # every direction: (points of geometry g, reference joint)
+    directions = list(zip(b.dir_geom, [None] * len(b.dir_geom), strict=True))
+    refs = {}
+    for (a, bb), d1, d2 in zip(checker.pairs, checker._dir1, checker._dir2, strict=True):
+        if bb >= n_robot:
+            refs[int(d1)] = 0
+        else:
+            refs[int(d1)] = joints[a]
+            refs[int(d2)] = joints[bb]
+    directions = np.arange(len(b.dir_geom))
+    rng = np.random.default_rng(11)
+    worst = 0.0
+    steps_s = np.linspace(0, 1, 81)
+    for q_a, q_b in _segments(robot, rng, n_segments):
+        pin.forwardKinematics(model, data, q_a)
+        D_a = b.radii(data)
+        pin.forwardKinematics(model, data, q_b)
+        D_b = b.radii(data)
+        steps = b.joint_steps(q_b - q_a)
+        l_ind = b.independent(steps, directions)
+        l_seg = b.segment(D_a, D_b, steps, directions)
+        assert np.all(l_seg <= l_ind + 1e-12)
+        # measured: polyline through 81 samples (a lower bound on the arc length)
+        traj = []
+        for s in steps_s:
+            pin.forwardKinematics(model, data, q_a + s * (q_b - q_a))
+            traj.append([pin.SE3(data.oMi[j]) for j in range(model.njoints)])
+        for k in directions:
+            g, ref = int(b.dir_geom[k]), refs[int(k)]
+            pts = points[g]
+            rel = []
+            for placements in traj:
+                M = placements[ref].actInv(placements[joints[g]])
+                rel.append(pts @ M.rotation.T + M.translation)
+            rel = np.array(rel)
+            travel = np.linalg.norm(np.diff(rel, axis=0), axis=2).sum(0).max()
+            assert travel <= l_seg[k] * (1 + 1e-9) + 1e-12, (name, k, travel, l_seg[k])
+            assert travel <= l_ind[k] * (1 + 1e-9) + 1e-12
+            if l_seg[k] > 1e-6:
+                worst = max(worst, travel / l_seg[k])
+    assert worst > 0.3  # the bound is not vacuous
+
+
+def test_support_points_enclose_the_geometry():
+    box = coal.Box(0.2, 0.4, 0.6)
+    placement = pin.SE3(pin.rpy.rpyToMatrix(0.1, 0.2, 0.3), np.array([1.0, 2.0, 3.0]))
+    points, radius = support_points(box, placement)
+    assert radius == 0 and points.shape == (8, 3)
+    cyl = coal.Cylinder(0.1, 0.5)
+    points, radius = support_points(cyl, pin.SE3.Identity())
+    # the octagon prism encloses the rims: every rim point within the hull's radial extent
+    rim = _surface_points(cyl, pin.SE3.Identity())
+    assert np.all(np.linalg.norm(rim[:, :2], axis=1) <= np.linalg.norm(points[:, :2], axis=1).min() + 1e-12)
+    capsule = coal.Capsule(0.1, 0.5)
+    points, radius = support_points(capsule, pin.SE3.Identity())
+    assert radius == 0.1 and points.shape == (2, 3)
+    with pytest.raises(BadParameterError, match="no motion bound"):
+        support_points(coal.Halfspace(np.array([0, 0, 1.0]), 0.0), pin.SE3.Identity())
+
+
+def test_tent_integral_matches_the_visibility_helper():
+    from dvc_pin.bounds import tent_integral as scalar_tent
+
+    rng = np.random.default_rng(0)
+    a, b = rng.uniform(0, 2, 200), rng.uniform(0, 2, 200)
+    lipschitz = np.abs(a - b) + rng.uniform(0, 1, 200)
+    ours = tent_integral(a, b, lipschitz)
+    theirs = np.array([scalar_tent(x, y, t) for x, y, t in zip(a, b, lipschitz, strict=True)])
+    np.testing.assert_allclose(ours, theirs, rtol=1e-9, atol=1e-9)
+
+
+def test_hops_and_paths_irb6600():
+    model = load_robot("irb6600").model
+    hops = hop_lengths(model)
+    np.testing.assert_allclose(hops[1:], [0.78, 0.32, 1.075, 0.2, 1.142, 0.2])
+    assert path_joints(model, 0, 6) == [1, 2, 3, 4, 5, 6]
+    assert path_joints(model, 2, 5) == [3, 4, 5]
+
+
+# ------------------------------------------------------- soundness vs dense
+def _dense_collides(checker, q_a, q_b, n=2001):
+    model, data, gm, gd = checker.model, checker.data, checker.geometry_model, checker.geometry_data
+    dq = q_b - q_a
+    for s in np.linspace(0.0, 1.0, n):
+        if pin.computeCollisions(model, data, gm, gd, q_a + s * dq, True):
+            return True
+    return False
+
+
+def _near_bin_configurations(scene, checker, rng, n):
+    robot = scene.robot
+    centre = scene.configurations["approach"]
+    spread = np.array([0.7, 0.5, 0.6, 1.5, 0.9, 1.5])
+    found = []
+    while len(found) < n:
+        q = np.clip(centre + rng.uniform(-1, 1, 6) * spread, robot.lower, robot.upper)
+        if scene.sampling_volume.contains(robot.fk(q, scene.tool_frame).translation) and checker.is_valid(q):
+            found.append(q)
+    return np.array(found)
+
+
+def _check_soundness(checker, segments):
+    free = not_free = confirmed = 0
+    for q_a, q_b in segments:
+        result = checker.check(q_a, q_b)
+        if result.collision_free:
+            free += 1
+            assert not _dense_collides(checker, q_a, q_b), "certified free, but a dense sample collides"
+            assert result.witness is None
+        else:
+            not_free += 1
+            assert result.witness is not None and result.reason != "collision-free"
+            if result.reason == "collision":
+                assert checker.in_collision(result.witness.q) or result.witness.clearance <= 0
+                confirmed += 1
+    return free, not_free, confirmed
+
+
+def test_sound_against_dense_sampling_near_the_bin():
+    scene = load_scene("bin_picking")
+    checker = CollisionChecker(scene.robot, scene)
+    rng = np.random.default_rng(2024)
+    qs = _near_bin_configurations(scene, checker, rng, 1000)
+    free, not_free, confirmed = _check_soundness(checker, zip(qs[::2], qs[1::2], strict=True))
+    assert free + not_free == 500
+    assert free > 100 and confirmed >= 5, (free, not_free, confirmed)
+
+
+def test_sound_against_dense_sampling_ur5_among_boxes_with_self_collision():
+    scene = load_scene("ur5_boxes")
+    checker = CollisionChecker(scene.robot, scene, self_collision=True)
+    robot = scene.robot
+    rng = np.random.default_rng(5)
+    segments = []
+    while len(segments) < 200:
+        q_a = robot.random_configuration(rng)
+        if len(segments) % 2:
+            q_b = robot.random_configuration(rng)
+        else:
+            q_b = np.clip(q_a + rng.normal(0, 0.6, robot.nq), robot.lower, robot.upper)
+        if checker.is_valid(q_a) and checker.is_valid(q_b):
+            segments.append((q_a, q_b))
+    free, not_free, confirmed = _check_soundness(checker, segments)
+    assert free >= 40 and confirmed >= 20, (free, not_free, confirmed)
+
+
+def test_independent_bound_is_sound_and_costs_more_tests():
+    scene = load_scene("bin_picking")
+    tight = CollisionChecker(scene.robot, scene)
+    independent = CollisionChecker(scene.robot, scene, bound="independent")
+    rng = np.random.default_rng(9)
+    qs = _near_bin_configurations(scene, tight, rng, 60)
+    totals = {"tight": 0, "independent": 0}
+    for q_a, q_b in zip(qs[::2], qs[1::2], strict=True):
+        r_t, r_i = tight.check(q_a, q_b), independent.check(q_a, q_b)
+        if r_i.collision_free:
+            assert not _dense_collides(independent, q_a, q_b, 501)
+        if r_t.collision_free and r_i.collision_free:
+            totals["tight"] += r_t.evaluations
+            totals["independent"] += r_i.evaluations
+    assert totals["tight"] < totals["independent"]
+
+
+# --------------------------------------------------------------- analytic
+_URDF = """<?xml version="1.0"?>
+<robot name="{name}">
+  <link name="base"/>
+  <link name="arm">
+    <collision><origin xyz="{offset} 0 0"/><geometry><sphere radius="0.1"/></geometry></collision>
+  </link>
+  <joint name="j" type="{kind}">
+    <parent link="base"/><child link="arm"/>
+    <axis xyz="{axis}"/>
+    <limit lower="-4" upper="4" velocity="1" effort="0"/>
+  </joint>
+</robot>
+"""
+
+
+def _one_joint_scene(tmp_path, kind, box_xyz):
+    axis, offset = ("1 0 0", 0.0) if kind == "prismatic" else ("0 0 1", 1.0)
+    urdf = tmp_path / f"{kind}.urdf"
+    urdf.write_text(_URDF.format(name=kind, kind=kind, axis=axis, offset=offset))
+    scene = tmp_path / f"{kind}.yaml"
+    scene.write_text(
+        f"robot: {urdf.name}\nobstacles:\n  - name: box\n    box: {{size: [0.2, 0.2, 0.2]}}\n"
+        f"    xyz: [{box_xyz[0]}, {box_xyz[1]}, {box_xyz[2]}]\n"
+    )
+    return load_scene(scene)
+
+
+@pytest.mark.parametrize(
+    ("gap", "padding", "free", "reason"),
+    [
+        (0.05, 0.0, True, "collision-free"),
+        (0.05, 0.1, False, "within padding"),
+        (-0.01, 0.0, False, "collision"),
+        (3e-7, 0.0, False, "grazing within tolerance"),
+    ],
+)
+def test_sphere_sliding_past_a_box(tmp_path, gap, padding, free, reason):
+    # a sphere of radius 0.1 slides along x from -2 to 2; the box's near face is at y = 0.1 + gap
+    scene = _one_joint_scene(tmp_path, "prismatic", (0.0, 0.2 + gap, 0.0))
+    checker = CollisionChecker(scene.robot, scene, padding=padding)
+    result = checker.check([-2.0], [2.0])
+    assert result.collision_free is free and result.reason == reason
+    if free:
+        assert result.certificate.min_clearance >= gap - 1e-9
+        assert result.evaluations > 1 and result.distance_queries >= result.certificate.samples
+    else:
+        w = result.witness
+        assert w.pair == ("arm_0", "box")
+        assert abs(w.q[0]) < 0.1 + 1e-6  # beside the box
+        assert w.clearance <= max(padding, 0.0) + 1e-6
+
+
+def test_sphere_swinging_past_a_box(tmp_path):
+    # a sphere of radius 0.1 on a 1 m arm turns about z; the box's near face is at y = 1.4
+    scene = _one_joint_scene(tmp_path, "revolute", (0.0, 1.5, 0.0))
+    checker = CollisionChecker(scene.robot, scene)
+    result = checker.check([0.0], [np.pi])
+    assert result.collision_free
+    assert result.certificate.min_clearance >= 0.3 - 1e-9
+    assert checker.clearance([np.pi / 2]) == (pytest.approx(0.3, abs=1e-6), ("arm_0", "box"))
+    closer = _one_joint_scene(tmp_path, "revolute", (0.0, 1.15, 0.0))
+    result = CollisionChecker(closer.robot, closer).check([0.0], [np.pi])
+    assert not result.collision_free and result.reason == "collision"
+    assert 0.3 < result.witness.s < 0.7
+
+
+# --------------------------------------------------------------------- API
+@pytest.fixture(scope="module")
+def ur5_checker():
+    scene = load_scene("ur5_boxes")
+    return CollisionChecker(scene.robot, scene, self_collision=True)
+
+
+def test_pairs_skip_fixed_adjacent_and_srdf_disabled(ur5_checker):
+    names = ur5_checker.pair_names
+    obstacles = {"crate", "pillar", "shelf"}
+    assert not any(a == "base_link_0" and b in obstacles for a, b in names)  # the base never moves
+    assert ("upper_arm_link_0", "crate") in names
+    self_pairs = [(a, b) for a, b in names if b not in obstacles]
+    assert ("shoulder_link_0", "upper_arm_link_0") not in self_pairs  # adjacent
+    assert ("wrist_3_link_0", "ee_link_0") not in self_pairs  # same body
+    assert ("upper_arm_link_0", "wrist_1_link_0") in self_pairs
+    no_srdf = CollisionChecker(ur5_checker.robot, ur5_checker.scene, self_collision=True, srdf=False)
+    assert len(no_srdf.pairs) >= len(ur5_checker.pairs)
+    bin_scene = load_scene("bin_picking")
+    irb = CollisionChecker(bin_scene.robot, bin_scene)
+    assert not any(a == "base_link_0" for a, _ in irb.pair_names)
+    assert all(
+        isinstance(g.geometry, coal.ConvexBase) for g in ur5_checker.geometry_model.geometryObjects[:7]
+    )
+
+
+def test_single_configurations_and_paths(ur5_checker):
+    home = ur5_checker.scene.configurations["home"]
+    assert ur5_checker.is_valid(home)
+    distance, pair = ur5_checker.clearance(home)
+    assert distance > 0 and len(pair) == 2
+    assert len(ur5_checker.distances(home)) == ur5_checker.n_channels
+    q_bad = home.copy()
+    q_bad[1] = 0.0
+    q_bad[2] = 2.8  # forearm folded onto the upper arm
+    assert not ur5_checker.is_valid(q_bad)
+    assert ur5_checker.clearance(q_bad)[0] <= 0
+    path = ur5_checker.check_path([home, home + 0.1, q_bad])
+    assert len(path) == 2 and path[0].collision_free and not path[1].collision_free
+    padded = CollisionChecker(
+        ur5_checker.robot, ur5_checker.scene, self_collision=True, padding=distance + 0.01
+    )
+    assert not padded.is_valid(home)
+
+
+def test_pickles_and_gives_the_same_answers(ur5_checker):
+    again = pickle.loads(pickle.dumps(ur5_checker))
+    rng = np.random.default_rng(1)
+    for _ in range(5):
+        q_a, q_b = ur5_checker.robot.random_configuration(rng), ur5_checker.robot.random_configuration(rng)
+        a, b = ur5_checker.check(q_a, q_b), again.check(q_a, q_b)
+        assert (a.collision_free, a.evaluations, a.reason) == (b.collision_free, b.evaluations, b.reason)
+
+
+def test_bad_arguments(ur5_checker):
+    robot, scene = ur5_checker.robot, ur5_checker.scene
+    with pytest.raises(BadParameterError, match="bound must be one of"):
+        CollisionChecker(robot, scene, bound="loose")
+    with pytest.raises(BadParameterError, match="padding"):
+        CollisionChecker(robot, scene, padding=-0.1)
+    with pytest.raises(BadParameterError, match="tolerance"):
+        CollisionChecker(robot, scene, tolerance=0)
+    with pytest.raises(ConfigurationError, match="shape"):
+        ur5_checker.check(np.zeros(5), np.zeros(6))
+    with pytest.raises(BadParameterError, match="waypoints"):
+        ur5_checker.check_path(np.zeros(6))
+
+
+def test_evaluation_cap_is_not_free(ur5_checker):
+    capped = CollisionChecker(ur5_checker.robot, ur5_checker.scene, self_collision=True, max_evaluations=1)
+    home = ur5_checker.scene.configurations["home"]
+    q_far = home + np.array([0.5, 0.0, 0.0, 1.0, 1.0, 1.0])
+    assert ur5_checker.check(home, q_far).collision_free
+    result = capped.check(home, q_far)
+    assert not result.collision_free and result.reason == "evaluation cap reached"
+    assert result.witness is not None
