@@ -393,3 +393,30 @@ def test_evaluation_cap_is_not_free(ur5_checker):
     result = capped.check(home, q_far)
     assert not result.collision_free and result.reason == "evaluation cap reached"
     assert result.witness is not None
+
+
+# --------------------------------------------------------------------- CLI
+def test_cli_check_collision(capsys):
+    import json
+
+    from dvc_pin.cli import main
+
+    assert main(["check-collision", "bin_picking", "start", "pick"]) == 0
+    out = capsys.readouterr().out
+    assert "verdict: certified collision-free" in out and "Eq. (1) tests:" in out
+    assert main(["check-collision", "bin_picking", "start", "0.4,0.9,0.3,0,0.4,0"]) == 1
+    out = capsys.readouterr().out
+    assert "NOT free: collision" in out and "link_4_0 / bin/wall_y+" in out and "s = 1.000000" in out
+    assert (
+        main(["check-collision", "ur5_boxes", "home", "[0, 0, 2.8, 0, 0, 0]", "--self-collision", "--json"])
+        == 1
+    )
+    result = json.loads(capsys.readouterr().out)
+    assert result["collision_free"] is False and result["witness"]["pair"] == [
+        "upper_arm_link_0",
+        "wrist_2_link_0",
+    ]
+    assert main(["check-collision", "bin_picking", "start", "nope"]) == 2
+    assert "neither a named configuration" in capsys.readouterr().err
+    assert main(["check-collision", "bin_picking", "start", "1,2"]) == 2
+    assert "must have 6 numbers" in capsys.readouterr().err

@@ -1,0 +1,109 @@
+"""``dvc-pin check-collision SCENE Q_A Q_B``: certify one straight joint-space motion.
+
+Each configuration is a named configuration of the scene (``start``), a JSON list
+(``[0, 0.3, 0, 0, 1.2, 0]``) or a comma list (``0,0.3,0,0,1.2,0``), in radians (metres
+for prismatic joints). Prints the verdict (certified collision-free or not, and why),
+the Eq. (1) tests and distance queries spent, and, when not free, where: the segment
+parameter, the configuration and the pair of geometries. Exit code 0 when free, 1 when
+not, 2 on bad input.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+
+import numpy as np
+
+from dvc_pin.errors import ConfigurationError
+
+
+def register(subparsers) -> None:
+    """Add the ``check-collision`` subcommand."""
+    parser = subparsers.add_parser(
+        "check-collision",
+        help="certify that a straight joint-space motion touches nothing in a scene",
+        description=__doc__.split("\n\n")[1],
+    )
+    parser.add_argument("scene", help="scene name (e.g. bin_picking) or YAML file")
+    parser.add_argument("q_a", help="start: a named configuration, a JSON list or a comma list")
+    parser.add_argument("q_b", help="end: a named configuration, a JSON list or a comma list")
+    parser.add_argument("--self-collision", action="store_true", help="also check robot self pairs")
+    parser.add_argument("--padding", type=float, default=0.0, help="clearance to keep [m]")
+    parser.add_argument(
+        "--bound", choices=("tight", "independent"), default="tight", help="travel bound (default tight)"
+    )
+    parser.add_argument("--tolerance", type=float, default=1e-6, help="grazing tolerance [m]")
+    parser.add_argument("--json", action="store_true", help="print the result as JSON")
+    parser.set_defaults(func=run)
+
+
+def parse_configuration(text: str, configurations: dict, nq: int, name: str) -> np.ndarray:
+    """A named configuration, a JSON list or a comma list, as an ``(nq,)`` array."""
+    text = text.strip()
+    if text in configurations:
+        return np.asarray(configurations[text], dtype=float)
+    try:
+        values = (
+            json.loads(text) if text.startswith("[") else [float(v) for v in text.split(",") if v.strip()]
+        )
+    except ValueError:
+        known = ", ".join(configurations) or "none"
+        raise ConfigurationError(
+            f"{name} {text!r} is neither a named configuration of the scene ({known}) "
+            f"nor a list of {nq} numbers (JSON or comma-separated)"
+        ) from None
+    q = np.asarray(values, dtype=float)
+    if q.shape != (nq,):
+        raise ConfigurationError(f"{name} must have {nq} numbers, got {q.size}")
+    return q
+
+
+def run(args: argparse.Namespace) -> int:
+    """Load the scene, check the motion, print the verdict."""
+    from dvc_pin.collision import CollisionChecker
+    from dvc_pin.scene import load_scene
+
+    scene = load_scene(args.scene)
+    robot = scene.robot
+    q_a = parse_configuration(args.q_a, scene.configurations, robot.nq, "q_a")
+    q_b = parse_configuration(args.q_b, scene.configurations, robot.nq, "q_b")
+    checker = CollisionChecker(
+        robot,
+        scene,
+        self_collision=args.self_collision,
+        padding=args.padding,
+        bound=args.bound,
+        tolerance=args.tolerance,
+    )
+    result = checker.check(q_a, q_b)
+    w = result.witness
+    if args.json:
+        out = {
+            "scene": scene.name,
+            "collision_free": result.collision_free,
+            "reason": result.reason,
+            "evaluations": result.evaluations,
+            "distance_queries": result.distance_queries,
+            "samples": result.certificate.samples,
+            "min_clearance_m": result.certificate.min_clearance,
+            "witness": None
+            if w is None
+            else {"s": w.s, "q": w.q.tolist(), "pair": list(w.pair), "clearance_m": w.clearance},
+        }
+        print(json.dumps(out, indent=2))
+    else:
+        verdict = "certified collision-free" if result.collision_free else f"NOT free: {result.reason}"
+        print(f"{scene.name}: {robot.name}, {checker.n_channels} pairs checked")
+        print(f"verdict: {verdict}")
+        print(
+            f"Eq. (1) tests: {result.evaluations}, distance queries: {result.distance_queries}, "
+            f"configurations: {result.certificate.samples}"
+        )
+        if result.collision_free:
+            print(f"smallest clearance seen: {result.certificate.min_clearance:.6f} m")
+        else:
+            np.set_printoptions(precision=5, suppress=True)
+            print(f"where: s = {w.s:.6f}, pair {w.pair[0]} / {w.pair[1]}, clearance {w.clearance:.6f} m")
+            print(f"  q = {w.q}")
+    return 0 if result.collision_free else 1
