@@ -42,7 +42,10 @@ __all__ = [
     "CameraChain",
     "bound_paper",
     "bound_tight",
+    "bound_tight_and_accel",
     "camera_chain",
+    "clearance_stays_positive",
+    "end_acceleration",
     "paper_radii",
     "second_order",
     "tent_integral",
@@ -327,14 +330,55 @@ def bound_tight(
         X_b: the same at the end.
         rho_b: its column norms.
     """
+    return bound_tight_and_accel(
+        dq, revolute, paper_r, chain_bound, X_a, rho_a, X_b, rho_b
+    )[0]
+
+
+def bound_tight_and_accel(
+    dq: np.ndarray,
+    revolute: tuple[bool, ...],
+    paper_r: list[float],
+    chain_bound: list[float],
+    X_a: np.ndarray,
+    rho_a: list[float],
+    X_b: np.ndarray,
+    rho_b: list[float],
+    accel_a: float | None = None,
+    accel_b: float | None = None,
+) -> tuple[float, float]:
+    """:func:`bound_tight` and a constant ``A >= |dv/ds|`` on the whole segment.
+
+    Without ``accel_a``/``accel_b``, ``A`` is :func:`second_order`'s. With the exact
+    ``|dv/ds|`` at both ends (:func:`end_acceleration`) it is refined one order up:
+
+    Write ``u(s) = X(s, P)`` (world frame) so ``v = -Rᵀ u``; then ``dv/ds = -Rᵀ w`` with
+    ``w = u' - ω × u``, and ``d²v/ds² = -Rᵀ (w' - ω × w)`` with ``w' = u'' - ω' × u -
+    ω × u'``. Since ``|dv/ds| = |w|`` (``R`` is a rotation), ``|dv/ds|`` changes at
+    most at the rate ``|w'| <= C = U2 + Ω₂ M + Ω B`` where ``M >= |u|``, ``B >= |u'|``
+    (:func:`second_order`), ``Ω₂ = Σ_rev |Δq_i| Ω_{<i} >= |ω'|`` (``z_i' = ω_{<i} ×
+    z_i``) and ``U2 >= |u''|`` from differentiating
+    ``X_i' = ω_{<i} × X_i - z_i × V_{<i}`` once more (``V_{<i} = Σ_{j<i} Δq_j X_j``):
+
+        |X_i''| <= Ω₂_{<i} R_i + Ω_{<i} b_i + [i revolute] (Ω_{<i} S_{<i} + B_{<i}),
+
+    with ``b_i = R_i Ω_{<i} + [i revolute] S_{<i} >= |X_i'|``, ``S_{<i} = Σ_{j<i}
+    |Δq_j| R_j``, ``B_{<i} = Σ_{j<i} |Δq_j| b_j``, and ``U2 = Σ_i |Δq_i| |X_i''|``.
+    So ``|dv/ds| <= (|w(0)| + |w(1)| + C) / 2`` on the whole segment (the peak of the
+    two lines through its end values), and ``A = min(A_2, that)`` is a bound on
+    ``|dv/ds|`` whose excess over the true value shrinks like the segment cubed.
+    """
     # One fused pass over the joints computing the three candidates (the same
-    # arithmetic as bound_paper, segment_radii and second_order, without the calls).
+    # arithmetic as bound_paper, segment_radii and second_order, without the calls)
+    # and the third-order sums.
     ell_p = ell_1 = lip = omega = big_s = rev_sq = 0.0
+    omega2 = big_b_run = u2 = 0.0
     for dqi, rev, r, cap, ra, rb in zip(
         dq.tolist(), revolute, paper_r, chain_bound, rho_a, rho_b, strict=True
     ):
         dqa = dqi if dqi >= 0.0 else -dqi
         ell_p += dqa * r
+        omega_lt, omega2_lt, s_lt, b_lt = omega, omega2, lip, big_b_run
         if rev:
             rad = 0.5 * (ra + rb + lip)
             if rad > cap:
@@ -350,12 +394,19 @@ def bound_tight(
                 mean = ra if ra > rb else rb
             ell_1 += dqa * (mean if mean < cap else cap)
             omega += dqa
+            omega2 += dqa * omega_lt
             rev_sq += dqa * dqa * rad
+            b_i = rad * omega_lt + s_lt
+            x2 = omega2_lt * rad + omega_lt * b_i + omega_lt * s_lt + b_lt
         else:
             rad = 1.0
             ell_1 += dqa
+            b_i = omega_lt
+            x2 = omega2_lt + omega_lt * b_i
         big_s += dqa * rad
         lip += dqa * rad
+        big_b_run += dqa * b_i
+        u2 += dqa * x2
     big_b = omega * big_s - rev_sq
     va = X_a @ dq
     vb = X_b @ dq
@@ -367,5 +418,80 @@ def bound_tight(
         if alt < sup_speed:
             sup_speed = alt
     accel = omega * sup_speed + big_b
+    if accel_a is not None:
+        third = 0.5 * (accel_a + accel_b + u2 + omega2 * sup_speed + omega * big_b)
+        if third < accel:
+            accel = third
     ell_2 = tent_integral(speed_a, speed_b, accel)
-    return min(ell_p, ell_1, ell_2)
+    return min(ell_p, ell_1, ell_2), accel
+
+
+def _cross_columns(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Column-wise cross products of two ``(3, m)`` arrays (np.cross without its overhead)."""
+    return np.array(
+        (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
+    )
+
+
+def end_acceleration(X: np.ndarray, Z: np.ndarray, dq: np.ndarray) -> float:
+    """``|dv/ds|`` at one configuration, exactly, for the joint displacement ``dq``.
+
+    ``dv/ds = -Rᵀ w`` with ``w = u' - ω × u`` (see :func:`bound_tight_and_accel`),
+    ``u = Σ Δq_i X_i``, ``ω = Σ Δq_i z_i`` and ``u' = Σ_i Δq_i (ω_{<i} × X_i - z_i ×
+    V_{<i})`` (:func:`second_order`), all from the Jacobian's columns.
+
+    Args:
+        X: ``(3, m)`` fields of the supporting joints at ``P`` (:func:`velocity_columns`).
+        Z: ``(3, m)`` their angular columns ``J_ω`` (``z_i``; zero for a prismatic joint).
+        dq: ``(m,)`` the displacement. ``|dv/ds|`` scales with its square.
+    """
+    Zd = Z * dq
+    Xd = X * dq
+    omega_lt = np.cumsum(Zd, axis=1) - Zd
+    v_lt = np.cumsum(Xd, axis=1) - Xd
+    du = (_cross_columns(omega_lt, X) - _cross_columns(Z, v_lt)) @ dq
+    u = Xd.sum(axis=1)
+    w = Zd.sum(axis=1)
+    acc = du - np.array((w[1] * u[2] - w[2] * u[1], w[2] * u[0] - w[0] * u[2], w[0] * u[1] - w[1] * u[0]))
+    return math.sqrt(acc @ acc)
+
+
+def clearance_stays_positive(
+    d_a: np.ndarray, slope_a: np.ndarray, d_b: np.ndarray, slope_b: np.ndarray, accel: float
+) -> np.ndarray:
+    """A second sufficient test (beyond Eq. (1)): does each face's clearance stay > 0?
+
+    Along face ``k`` the clearance ``d_k(s) = n̂_k · p(s) - c_k`` has ``d_k' = n̂_k · v``
+    and ``|d_k''| = |n̂_k · dv/ds| <= A`` (:func:`second_order`). Taylor with that bound
+    from each end gives two concave parabolas below ``d_k``:
+
+        L_a(s) = d_a + d_a' s - A s²/2,     L_b(s) = d_b - d_b' (1 - s) - A (1 - s)²/2,
+
+    so ``d_k >= max(L_a, L_b)`` on [0, 1]. Their difference is *linear* in ``s`` (the
+    ``s²`` terms cancel to ``A (1 - 2s)/2``), so they cross at most once, at ``s_c``.
+    Where ``L_a >= L_b`` the maximum is the concave ``L_a``, whose minimum on that
+    interval is at its ends; at 0 it is ``d_a > 0`` and at 1 it is ``>= L_b(1) = d_b >
+    0``, and symmetrically for ``L_b``. So ``min max(L_a, L_b) > 0`` unless the crossing
+    ``s_c`` lies in (0, 1) with ``L_a(s_c) <= 0`` — the only value to check. A target
+    sliding *along* a face (``d'`` small) passes this where Eq. (1), which spends the
+    whole arc length as if the target ran straight at the face, must split.
+
+    Args:
+        d_a: ``(K,)`` face clearances at the start (shift by a threshold first to
+            keep one).
+        slope_a: ``(K,)`` their derivatives ``d/ds`` at the start.
+        d_b: the clearances at the end.
+        slope_b: their derivatives at the end.
+        accel: ``A``.
+
+    Returns:
+        ``(K,)`` True where the face provably keeps ``d_k > 0`` on the whole segment.
+    """
+    half = 0.5 * accel
+    alpha = d_a - d_b + slope_b + half  # L_a - L_b = alpha + beta s
+    beta = slope_a - slope_b - accel
+    with np.errstate(divide="ignore", invalid="ignore"):
+        s_c = np.where(beta != 0.0, -alpha / np.where(beta != 0.0, beta, 1.0), -1.0)
+    inside = (s_c > 0.0) & (s_c < 1.0)
+    low = d_a + slope_a * s_c - half * s_c * s_c
+    return (d_a > 0.0) & (d_b > 0.0) & (~inside | (low > 0.0))

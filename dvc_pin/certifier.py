@@ -24,6 +24,13 @@ halves shrink, every sound bound shrinks with them while ``d_a + d_b - 2t`` stay
 ``2 * tolerance``, so the recursion ends; an evaluation cap ends it too, as *not*
 certified. The engine never answers "certified" unless every channel passed Eq. (1) on
 every piece of a partition of ``[0, 1]``.
+
+Optionally (``second_test=True``) a provider may offer a second, sufficient test of
+its own, ``second_test(q_a, payload_a, q_b, payload_b, channels, threshold) -> bool
+per channel`` (True: the channel provably keeps a clearance above ``threshold`` on the
+whole piece), tried on the channels Eq. (1) could not close before splitting. It is
+counted apart (``Certificate.second_tests``); ``evaluations`` still counts Eq. (1)
+tests only. With ``second_test=False`` (the default) the engine is exactly Eq. (1).
 """
 
 from __future__ import annotations
@@ -62,6 +69,10 @@ class Provider(Protocol):
     ) -> np.ndarray:
         """Upper bounds ℓ on the travel of each of ``channels`` along ``[q_a, q_b]``."""
         ...
+
+    # Optional, used only with ``certify(..., second_test=True)``; called right after
+    # :meth:`bound` on the same piece, with the channels Eq. (1) left open:
+    # def second_test(self, q_a, payload_a, q_b, payload_b, channels, threshold) -> bools
 
 
 class Outcome(str, enum.Enum):
@@ -114,6 +125,9 @@ class Certificate:
             smallest clearance on the segment being split).
         max_depth: deepest bisection level reached.
         tree: the tested sub-segments, when ``record=True``.
+        second_tests: tests by the provider's second test (``second_test=True``), one
+            per (sub-segment, channel) Eq. (1) left open; 0 otherwise.
+        second_certified: how many of those closed their channel on their piece.
     """
 
     certified: bool
@@ -124,6 +138,8 @@ class Certificate:
     witness: Witness | None
     max_depth: int
     tree: tuple[TreeNode, ...] | None = None
+    second_tests: int = 0
+    second_certified: int = 0
 
 
 def _failure_outcome(clearance: float, threshold: float) -> Outcome:
@@ -144,6 +160,7 @@ def certify(
     max_evaluations: int = 1_000_000,
     channels: np.ndarray | None = None,
     record: bool = False,
+    second_test: bool = False,
 ) -> Certificate:
     """Certify the linear segment ``q(s) = q_a + s (q_b - q_a)``, ``s`` in [0, 1].
 
@@ -157,6 +174,8 @@ def certify(
         max_evaluations: the cap on Eq. (1) tests; reaching it returns not certified.
         channels: indices of the channels to check (default: all).
         record: keep the tested sub-segments in ``Certificate.tree``.
+        second_test: also try the provider's ``second_test`` on channels Eq. (1)
+            leaves open (see the module's docstring); the provider must have one.
 
     Returns:
         A :class:`Certificate`.
@@ -167,6 +186,12 @@ def certify(
         raise BadParameterError(f"threshold must be a non-negative number [m], got {threshold!r}")
     if int(max_evaluations) < 1:
         raise BadParameterError(f"max_evaluations must be at least 1, got {max_evaluations!r}")
+    extra_test = getattr(provider, "second_test", None) if second_test else None
+    if second_test and extra_test is None:
+        raise BadParameterError(
+            f"second_test=True needs a provider with a second_test method; "
+            f"{type(provider).__name__} has none"
+        )
     q_a = np.asarray(q_a, dtype=float)
     q_b = np.asarray(q_b, dtype=float)
     dq = q_b - q_a
@@ -179,6 +204,8 @@ def certify(
     evaluations = 0
     max_depth = 0
     min_clearance = np.inf
+    second_tests = 0
+    second_certified = 0
 
     def failed(s: float, q: np.ndarray, chans: np.ndarray, d: np.ndarray, outcome=None) -> Certificate:
         k = int(np.argmin(d))
@@ -192,6 +219,8 @@ def certify(
             witness=Witness(float(s), q.copy(), channel, provider.channel_name(channel), float(d[k])),
             max_depth=max_depth,
             tree=tuple(tree) if tree is not None else None,
+            second_tests=second_tests,
+            second_certified=second_certified,
         )
 
     if channels.size == 0:
@@ -217,6 +246,15 @@ def certify(
         evaluations += chans.size
         open_mask = ~(ell < da + db - 2.0 * threshold)
         n_open = int(open_mask.sum())
+        if n_open and extra_test is not None:
+            idx = np.flatnonzero(open_mask)
+            closed = np.asarray(extra_test(qa, pa, qb, pb, chans[idx], threshold), dtype=bool)
+            second_tests += idx.size
+            n_closed = int(closed.sum())
+            if n_closed:
+                second_certified += n_closed
+                open_mask[idx[closed]] = False
+                n_open -= n_closed
         if tree is not None:
             tree.append(TreeNode(s0, s1, depth, int(chans.size), int(chans.size - n_open)))
         if n_open == 0:
@@ -253,4 +291,6 @@ def certify(
         witness=None,
         max_depth=max_depth,
         tree=tuple(tree) if tree is not None else None,
+        second_tests=second_tests,
+        second_certified=second_certified,
     )

@@ -30,8 +30,10 @@ import pinocchio as pin
 
 from dvc_pin.bounds import (
     BOUNDS,
-    bound_tight,
+    bound_tight_and_accel,
     camera_chain,
+    clearance_stays_positive,
+    end_acceleration,
     paper_radii,
 )
 from dvc_pin.camera import PinholeCamera
@@ -72,6 +74,7 @@ class VisibilityResult:
             endpoint" (with "behind the camera" when it is).
         certificate: the engine's :class:`~dvc_pin.certifier.Certificate` (``tree``
             filled when ``record=True``).
+        derivative_tests: tests of the optional derivative test (0 when it is off).
     """
 
     visible: bool
@@ -82,6 +85,7 @@ class VisibilityResult:
     face: str | None
     reason: str
     certificate: Certificate
+    derivative_tests: int = 0
 
     @property
     def outcome(self) -> Outcome:
@@ -143,8 +147,27 @@ class _Provider:
         self.paper_r = r
         self.paper_r_list = r.tolist()
         self.chain_bound = D.tolist()
-        self.tight = checker.bound == "tight"
+        self.tight = checker.bound == "tight" or checker.derivative_test
+        self.paper = checker.bound == "paper"
+        self.faces = checker.derivative_test
         self.calls = 0
+        self._accel = (None, None, 0.0)
+        self.direction = None
+
+    def set_direction(self, dq: np.ndarray) -> None:
+        """Set the whole segment's joint displacement.
+
+        Each sample then also computes the exact ``|dv/ds|`` along it; the bisection's
+        pieces are parallel to it, so theirs is that times h², h their share.
+        """
+        dq = np.asarray(dq, dtype=float)[self.cols]
+        k = int(np.argmax(np.abs(dq))) if dq.size else 0
+        if dq.size == 0 or dq[k] == 0.0:
+            self.direction = None
+            return
+        self.direction = dq
+        self._pivot = k
+        self._pivot_inv = 1.0 / float(dq[k])
 
     def channel_name(self, channel: int) -> str:
         return "frustum"
@@ -160,8 +183,12 @@ class _Provider:
             pin.forwardKinematics(self.model, self.data, q)
             pose = pin.updateFramePlacement(self.model, self.data, self.frame_id)
         rel = self.target - pose.translation
-        p = rel @ pose.rotation  # Rᵀ (P - c), the target in the camera frame
-        if self.zero_offsets:
+        R = pose.rotation
+        p = rel @ R  # Rᵀ (P - c), the target in the camera frame
+        if self.faces:
+            face_d = self.normals @ p - self.offsets
+            d = float(face_d.min())
+        elif self.zero_offsets:
             d = float((self.normals @ p).min())
         else:
             d = float((self.normals @ p - self.offsets).min())
@@ -173,19 +200,46 @@ class _Provider:
         Jc = J[:, self.cols]
         X = Jc[:3] - skew @ Jc[3:]
         rho = np.sqrt((X * X).sum(axis=0)).tolist()
-        return (d,), (X, rho)
+        acc = None if self.direction is None else end_acceleration(X, Jc[3:], self.direction)
+        if self.faces:
+            # d/ds of face distances = n̂ · v with v = -Rᵀ X Δq: keep -N Rᵀ.
+            return (d,), (X, rho, acc, face_d, -(self.normals @ R.T))
+        return (d,), (X, rho, acc)
 
     def bound(self, q_a, payload_a, q_b, payload_b, channels):
         dq = (q_b - q_a)[self.cols]
-        if not self.tight:
-            return (float(np.abs(dq) @ self.paper_r),)
-        X_a, rho_a = payload_a
-        X_b, rho_b = payload_b
-        return (
-            bound_tight(
-                dq, self.revolute, self.paper_r_list, self.chain_bound, X_a, rho_a, X_b, rho_b
-            ),
+        if self.paper:
+            ell = float(np.abs(dq) @ self.paper_r)
+            if not self.faces:
+                return (ell,)
+        X_a, rho_a, acc_a = payload_a[0], payload_a[1], payload_a[2]
+        X_b, rho_b, acc_b = payload_b[0], payload_b[1], payload_b[2]
+        if acc_a is not None and acc_b is not None:
+            h = float(dq[self._pivot]) * self._pivot_inv  # this piece's share of the segment
+            acc_a, acc_b = acc_a * h * h, acc_b * h * h
+        else:
+            acc_a = acc_b = None
+        tight, accel = bound_tight_and_accel(
+            dq, self.revolute, self.paper_r_list, self.chain_bound, X_a, rho_a, X_b, rho_b,
+            acc_a, acc_b,
         )
+        if self.faces:
+            self._accel = (payload_a, payload_b, accel)
+        return (ell if self.paper else tight,)
+
+    def second_test(self, q_a, payload_a, q_b, payload_b, channels, threshold):
+        """The derivative test (:func:`~dvc_pin.bounds.clearance_stays_positive`) per face."""
+        pa, pb, accel = self._accel
+        if pa is not payload_a or pb is not payload_b:  # not right after bound(): redo A
+            self.bound(q_a, payload_a, q_b, payload_b, channels)
+            accel = self._accel[2]
+        dq = (q_b - q_a)[self.cols]
+        slope_a = payload_a[4] @ (payload_a[0] @ dq)
+        slope_b = payload_b[4] @ (payload_b[0] @ dq)
+        ok = clearance_stays_positive(
+            payload_a[3] - threshold, slope_a, payload_b[3] - threshold, slope_b, accel
+        )
+        return (bool(ok.all()),)
 
 
 class VisibilityChecker:
@@ -204,6 +258,11 @@ class VisibilityChecker:
             leaving [m], > 0; it is what makes a grazing check end.
         max_evaluations: cap on Eq. (1) tests per segment; reaching it returns not
             visible (inconclusive).
+        derivative_test: off by default. When on, a piece Eq. (1) cannot close is also
+            tried with a second-order test on each face's clearance
+            (:func:`~dvc_pin.bounds.clearance_stays_positive`) before it is split; the
+            result's ``derivative_tests`` counts those tests, ``evaluations`` still
+            counts Eq. (1) tests only.
 
     Raises:
         UnknownFrameError: ``frame`` is not a frame of the robot.
@@ -218,6 +277,7 @@ class VisibilityChecker:
         bound: str = "tight",
         tolerance: float = 1e-6,
         max_evaluations: int = 100_000,
+        derivative_test: bool = False,
     ):
         if not isinstance(robot, Robot):
             raise BadParameterError(f"robot must be a dvc_pin Robot, not {type(robot).__name__}")
@@ -241,6 +301,7 @@ class VisibilityChecker:
         self.bound = bound
         self.tolerance = float(tolerance)
         self.max_evaluations = int(max_evaluations)
+        self.derivative_test = bool(derivative_test)
         self._data = robot.model.createData()
         self._batch = None
 
@@ -373,6 +434,7 @@ class VisibilityChecker:
         q_a = self.robot.check_q(q_a, within_limits=True, name="q_a")
         q_b = self.robot.check_q(q_b, within_limits=True, name="q_b")
         provider = self._provider(self._check_target(target))
+        provider.set_direction(q_b - q_a)
         _, pa = provider.evaluate(q_a, _ONE)
         _, pb = provider.evaluate(q_b, _ONE)
         return float(provider.bound(q_a, pa, q_b, pb, _ONE)[0])
@@ -398,6 +460,7 @@ class VisibilityChecker:
 
     def _check(self, q_a, q_b, P, record) -> VisibilityResult:
         provider = self._provider(P)
+        provider.set_direction(q_b - q_a)
         cert = certify(
             provider,
             q_a,
@@ -405,6 +468,7 @@ class VisibilityChecker:
             tolerance=self.tolerance,
             max_evaluations=self.max_evaluations,
             record=record,
+            second_test=self.derivative_test,
         )
         face = None
         reason = _REASONS[cert.outcome]
@@ -429,6 +493,7 @@ class VisibilityChecker:
             face=face,
             reason=reason,
             certificate=cert,
+            derivative_tests=cert.second_tests,
         )
 
     def check_path(self, waypoints, target, *, record: bool = False) -> PathVisibilityResult:

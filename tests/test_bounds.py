@@ -9,7 +9,10 @@ import pytest
 from dvc_pin.bounds import (
     bound_paper,
     bound_tight,
+    bound_tight_and_accel,
     camera_chain,
+    clearance_stays_positive,
+    end_acceleration,
     paper_radii,
     second_order,
     segment_radii,
@@ -75,10 +78,10 @@ def _segments(robot, chain_checker, camera, rng, n):
 
 
 def _arc_lengths(checker, q_a, q_b, targets, steps=N_STEPS, chunk=50):
-    """Measured arc length and largest |d²p/ds²| (second differences) per segment."""
+    """Measured arc length, largest |d²p/ds²| (second differences), and |d²p/ds²| at the ends."""
     s = np.linspace(0.0, 1.0, steps + 1)
     h = 1.0 / steps
-    lengths, accels = [], []
+    lengths, accels, ends = [], [], []
     for lo in range(0, len(q_a), chunk):
         qa, qb, P = q_a[lo:lo + chunk], q_b[lo:lo + chunk], targets[lo:lo + chunk]
         k = len(qa)
@@ -87,8 +90,12 @@ def _arc_lengths(checker, q_a, q_b, targets, steps=N_STEPS, chunk=50):
         rel = np.repeat(P, len(s), axis=0) - t
         p = np.einsum("nji,nj->ni", R, rel).reshape(k, len(s), 3)
         lengths.append(np.linalg.norm(np.diff(p, axis=1), axis=2).sum(axis=1))
-        accels.append(np.linalg.norm(np.diff(p, n=2, axis=1), axis=2).max(axis=1) / h**2)
-    return np.concatenate(lengths), np.concatenate(accels)
+        second = np.diff(p, n=2, axis=1) / h**2  # centred at s = h, 2h, ..., 1 - h
+        accels.append(np.linalg.norm(second, axis=2).max(axis=1))
+        at_0 = 2 * second[:, 0] - second[:, 1]  # extrapolated to the ends, O(h²)
+        at_1 = 2 * second[:, -1] - second[:, -2]
+        ends.append(np.stack([np.linalg.norm(at_0, axis=1), np.linalg.norm(at_1, axis=1)], axis=1))
+    return np.concatenate(lengths), np.concatenate(accels), np.concatenate(ends)
 
 
 def _components(robot, chain, q_a, q_b, target):
@@ -97,20 +104,25 @@ def _components(robot, chain, q_a, q_b, target):
     cols = chain.q_index
     rev = tuple(bool(x) for x in chain.revolute)
     r, D = paper_radii(chain, target)
-    Xs, rhos = [], []
+    Xs, rhos, ends = [], [], []
+    dq = (q_b - q_a)[cols]
     for q in (q_a, q_b):
         J = pin.computeFrameJacobian(model, data, q, chain.frame_id, pin.LOCAL_WORLD_ALIGNED)
         X = velocity_columns(J, data.oMf[chain.frame_id].translation, target, cols)
         Xs.append(X)
         rhos.append(np.linalg.norm(X, axis=0).tolist())
-    dq = (q_b - q_a)[cols]
+        ends.append(end_acceleration(X, J[3:, cols], dq))
     dq_abs = np.abs(dq).tolist()
     ell_p = bound_paper(r, dq)
     ell_1, sup = segment_radii(dq_abs, rev, rhos[0], rhos[1], D.tolist())
     a, b = np.linalg.norm(Xs[0] @ dq), np.linalg.norm(Xs[1] @ dq)
     ell_2, accel = second_order(dq_abs, rev, sup, a, b)
     tight = bound_tight(dq, rev, r.tolist(), D.tolist(), Xs[0], rhos[0], Xs[1], rhos[1])
-    return ell_p, ell_1, ell_2, accel, tight
+    assert tight == pytest.approx(min(ell_p, ell_1, ell_2))
+    refined, accel3 = bound_tight_and_accel(dq, rev, r.tolist(), D.tolist(), Xs[0], rhos[0],
+                                            Xs[1], rhos[1], ends[0], ends[1])
+    assert refined <= tight * (1 + 1e-12) and accel3 <= accel * (1 + 1e-12)
+    return ell_p, ell_1, ell_2, accel, accel3, refined, ends
 
 
 @pytest.mark.parametrize(
@@ -124,22 +136,26 @@ def test_both_bounds_exceed_the_measured_arc_length(name, frame, seed, rail_robo
     tight = VisibilityChecker(robot, camera, frame=frame, bound="tight")
     rng = np.random.default_rng(seed)
     q_a, q_b, targets = _segments(robot, paper, camera, rng, N_SEGMENTS)
-    measured, accel_measured = _arc_lengths(paper, q_a, q_b, targets)
+    measured, accel_measured, accel_ends = _arc_lengths(paper, q_a, q_b, targets)
     chain = camera_chain(robot, frame)
     worst = {"paper": 0.0, "segment": 0.0, "second": 0.0, "accel": 0.0}
     for i in range(N_SEGMENTS):
         ell_paper = paper.motion_bound(q_a[i], q_b[i], targets[i])
         ell_tight = tight.motion_bound(q_a[i], q_b[i], targets[i])
-        ell_p, ell_1, ell_2, accel, ell_t = _components(robot, chain, q_a[i], q_b[i], targets[i])
+        ell_p, ell_1, ell_2, accel, accel3, ell_t, ends = _components(
+            robot, chain, q_a[i], q_b[i], targets[i])
         assert ell_paper == pytest.approx(ell_p)
         assert ell_tight == pytest.approx(ell_t)
-        assert ell_t == pytest.approx(min(ell_p, ell_1, ell_2))
+        # the exact end accelerations agree with second differences at the ends
+        assert ends[0] == pytest.approx(accel_ends[i, 0], rel=2e-3, abs=1e-6)
+        assert ends[1] == pytest.approx(accel_ends[i, 1], rel=2e-3, abs=1e-6)
         slack = 1e-9 * (1.0 + measured[i])
         assert measured[i] <= ell_paper + slack, (i, measured[i], ell_paper)
         assert measured[i] <= ell_tight + slack, (i, measured[i], ell_tight)
         assert measured[i] <= ell_1 + slack
         assert measured[i] <= ell_2 + slack
         assert accel_measured[i] <= accel * (1 + 1e-6) + 1e-6, (i, accel_measured[i], accel)
+        assert accel_measured[i] <= accel3 * (1 + 1e-6) + 1e-6, (i, accel_measured[i], accel3)
         worst["paper"] = max(worst["paper"], measured[i] / ell_paper)
         worst["segment"] = max(worst["segment"], measured[i] / ell_1)
         worst["second"] = max(worst["second"], measured[i] / ell_2)
@@ -195,3 +211,25 @@ def test_tent_integral_matches_numerical_integration():
         assert tent_integral(a, b, lip) == pytest.approx(exact, abs=1e-9)
     # rounding that makes |b - a| > L is absorbed upward
     assert tent_integral(0.0, 1.0 + 1e-12, 1.0) >= 0.5
+
+
+def test_derivative_test_against_the_worst_function():
+    # For random (d, d', A) the test may say True only if every C² function with those
+    # end values, end slopes and |f''| <= A stays positive; the lowest such function
+    # is max(L_a, L_b), sampled here densely.
+    rng = np.random.default_rng(8)
+    s = np.linspace(0.0, 1.0, 4001)
+    n = 3000
+    d_a, d_b = rng.uniform(0.0, 1.0, n), rng.uniform(0.0, 1.0, n)
+    slope_a, slope_b = rng.normal(0, 1.5, n), rng.normal(0, 1.5, n)
+    accel = rng.uniform(0.0, 4.0, n)
+    ok = clearance_stays_positive(d_a, slope_a, d_b, slope_b, accel)
+    low_a = d_a[:, None] + slope_a[:, None] * s - 0.5 * accel[:, None] * s**2
+    low_b = d_b[:, None] - slope_b[:, None] * (1 - s) - 0.5 * accel[:, None] * (1 - s) ** 2
+    lowest = np.maximum(low_a, low_b).min(axis=1)
+    assert (lowest[ok] > -1e-12).all()
+    # and it is exact up to sampling: when the lower envelope stays clearly positive it says so
+    assert ok[lowest > 1e-6].all()
+    assert 0.2 < ok.mean() < 0.9
+    assert not clearance_stays_positive(np.array([0.0]), np.array([1.0]), np.array([1.0]),
+                                        np.array([1.0]), 0.0)[0]

@@ -96,10 +96,13 @@ def _cases(robot, checker, rng, n):
     return cases
 
 
-@pytest.mark.parametrize(("name", "n", "seed"), [("irb6600", 300, 1), ("ur5", 200, 2)])
-def test_sound_against_dense_sampling_including_grazing(name, n, seed, request):
+@pytest.mark.parametrize(
+    ("name", "n", "seed", "derivative_test"),
+    [("irb6600", 300, 1, False), ("ur5", 200, 2, False), ("irb6600", 200, 3, True)],
+)
+def test_sound_against_dense_sampling_including_grazing(name, n, seed, derivative_test, request):
     robot = request.getfixturevalue(name)
-    chk = VisibilityChecker(robot, CAMERA, max_evaluations=20_000)
+    chk = VisibilityChecker(robot, CAMERA, max_evaluations=20_000, derivative_test=derivative_test)
     rng = np.random.default_rng(seed)
     s = np.linspace(0.0, 1.0, 2001)
     counts = {"visible": 0, "not visible": 0, "grazing": 0, "oracle outside": 0}
@@ -130,6 +133,7 @@ def test_sound_against_dense_sampling_including_grazing(name, n, seed, request):
         if abs(d).min() < 1e-4:
             counts["grazing"] += 1
         assert result.kinematics_calls == result.certificate.samples
+        assert (result.derivative_tests > 0) <= derivative_test
     assert counts["visible"] > n // 5 and counts["not visible"] > n // 5
     assert counts["grazing"] > n // 5
     assert counts["oracle outside"] > n // 10
@@ -147,6 +151,42 @@ def test_tight_and_paper_agree_and_tight_needs_fewer_evaluations(irb6600):
                 or rt.outcome is Outcome.GRAZING
         fewer += rt.evaluations <= rp.evaluations
     assert fewer >= 50
+
+
+def test_derivative_test_is_counted_apart(irb6600, checker):
+    plain_counts, extra_counts = [], []
+    extra = VisibilityChecker(irb6600, CAMERA, derivative_test=True)
+    for e in paper_experiments():
+        plain = checker.check(e.q_start, e.q_end, e.target)
+        both = extra.check(e.q_start, e.q_end, e.target)
+        assert plain.visible == both.visible == e.paper_visible
+        assert plain.derivative_tests == 0 and both.derivative_tests > 0
+        assert both.derivative_tests == both.certificate.second_tests
+        assert both.certificate.second_certified <= both.derivative_tests
+        plain_counts.append(plain.evaluations)
+        extra_counts.append(both.evaluations)
+    assert all(b <= a for a, b in zip(plain_counts, extra_counts, strict=True))
+
+
+def test_certifier_second_test_needs_a_provider_method():
+    from dvc_pin.certifier import certify
+
+    class OneChannel:
+        n_channels = 1
+
+        def channel_name(self, c):
+            return "c"
+
+        def evaluate(self, q, channels):
+            return np.array([1.0]), None
+
+        def bound(self, qa, pa, qb, pb, channels):
+            return np.array([0.0])
+
+    with pytest.raises(BadParameterError, match="second_test"):
+        certify(OneChannel(), np.zeros(1), np.ones(1), second_test=True)
+    cert = certify(OneChannel(), np.zeros(1), np.ones(1))
+    assert cert.certified and cert.second_tests == 0
 
 
 def test_result_fields_and_record(checker):
