@@ -41,7 +41,7 @@ import pinocchio as pin
 from dvc_pin.errors import BadParameterError, BadTargetError, MissingPackageError
 from dvc_pin.robot import Robot
 
-__all__ = ["Viewer", "frustum_corners"]
+__all__ = ["Viewer", "frustum_corners", "present"]
 
 # Colours (r, g, b) in [0, 1]; chosen apart in hue so a picture (and the browser test)
 # tells the objects apart: the IRB6600 is ABB orange, the bin whatever the scene says
@@ -814,3 +814,34 @@ class Viewer:
         path.parent.mkdir(parents=True, exist_ok=True)
         path.write_text(self._vis.static_html(), encoding="utf-8")
         return path
+
+
+def present(viewer: Viewer, *, view: bool = False, html: str | Path | None = None) -> Path | None:
+    """What the CLI's ``--view`` and ``--html`` do with a viewer.
+
+    Args:
+        viewer: the scene to present.
+        view: open the live page in the system's web browser and keep the meshcat
+            server running until Enter is pressed (or stdin closes).
+        html: write the self-contained page there.
+
+    Returns:
+        The page written, or None.
+    """
+    import webbrowser
+
+    path = None
+    if html is not None:
+        path = viewer.save_html(html)
+        print(f"meshcat scene saved to {path} (a self-contained page: open it in a browser)")
+    if view:
+        print(f"meshcat viewer at {viewer.url} (Open Controls -> Animations to replay)")
+        try:
+            webbrowser.open(viewer.url, new=2)
+        except Exception:  # noqa: BLE001 - no browser here: the URL is printed
+            pass
+        try:
+            input("press Enter to stop the viewer ")
+        except EOFError:
+            pass
+    return path

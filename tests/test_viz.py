@@ -235,3 +235,37 @@ def test_planning_and_checking_never_import_the_viewer():
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert json.loads(out.stdout.strip().splitlines()[-1]) == []
+
+
+# ----------------------------------------------------------------------- CLI
+def test_paper_html_writes_the_animated_experiment(tmp_path, capsys):
+    from dvc_pin.cli import main
+
+    page = tmp_path / "paper.html"
+    assert main(["paper", "--no-figures", "--repeat", "1", "--html", str(page)]) == 0
+    assert page.is_file() and "MeshCat.Viewer" in page.read_text()
+    assert "Experiment 3: left the view" in capsys.readouterr().out
+
+
+def test_binpick_html_writes_the_cell_and_path(tmp_path, capsys):
+    from dvc_pin.cli import main
+
+    page = tmp_path / "binpick.html"
+    code = main(["binpick", "--vertices", "60", "--neighbours", "8", "--workers", "1",
+                 "--no-progress", "--out", str(tmp_path / "out"), "--html", str(page)])
+    assert code in (0, 1)  # a small roadmap may find no path; the page is written either way
+    assert page.is_file() and "MeshCat.Viewer" in page.read_text()
+    assert "meshcat scene saved to" in capsys.readouterr().out
+
+
+def test_view_opens_the_page_and_waits_for_enter(irb_viewer, monkeypatch, capsys):
+    import webbrowser
+
+    from dvc_pin.viz import present
+
+    opened = []
+    monkeypatch.setattr(webbrowser, "open", lambda url, new=0: opened.append(url))
+    monkeypatch.setattr("builtins.input", lambda prompt="": "")
+    assert present(irb_viewer, view=True) is None
+    assert opened == [irb_viewer.url]
+    assert irb_viewer.url in capsys.readouterr().out

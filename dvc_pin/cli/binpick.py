@@ -59,6 +59,11 @@ def register(subparsers) -> None:
         help="also list each start/goal connection edge (default: a count per end)",
     )
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+    # meshcat view (issue 6)
+    parser.add_argument("--view", action="store_true",
+                        help="show the cell and the path in meshcat (a browser page), wait for Enter")
+    parser.add_argument("--html", type=Path, default=None, metavar="OUT.html",
+                        help="save the meshcat scene (cell, roadmap, animated path) as a page")
     parser.set_defaults(func=run)
 
 
@@ -185,6 +190,8 @@ def run(args: argparse.Namespace) -> int:
                     "build_time_s": roadmap.stats.time_total_s},
         "edges": [],
     }
+    if getattr(args, "view", False) or getattr(args, "html", None):
+        _meshcat(args, scene, camera, roadmap, result, q_start, target)
     if not result.success:
         path_json.write_text(json.dumps(payload, indent=2))
         print(f"\nno path: {result.reason}")
@@ -243,3 +250,22 @@ def _figure(points: np.ndarray, waypoints_px, camera, result, path: Path) -> Non
     ax.legend(loc="lower right", fontsize=8)
     fig.tight_layout()
     fig.savefig(path, dpi=120)
+
+
+def _meshcat(args: argparse.Namespace, scene, camera, roadmap, result, q_start, target) -> None:
+    """``--view`` / ``--html``: the cell, the roadmap's tool positions and the path, animated."""
+    from dvc_pin.viz import Viewer, present
+
+    viewer = Viewer(scene.robot, scene, camera)
+    try:
+        viewer.show(q_start)
+        viewer.show_target(target)
+        viewer.show_frustum()
+        viewer.show_roadmap(roadmap)
+        if result.success:
+            viewer.animate_path(result.waypoints, visibility=result.edge_visibility)
+            viewer.show_path_trace(result.waypoints)
+        viewer.frame_all()
+        present(viewer, view=args.view, html=args.html)
+    finally:
+        viewer.close()

@@ -32,6 +32,13 @@ def register(subparsers) -> None:
                         help="checks per experiment for the timing (default: 20; best is shown)")
     parser.add_argument("--tolerance", type=float, default=1e-6,
                         help="clearance below which a sample counts as leaving [m] (default: 1e-6)")
+    # meshcat view (issue 6)
+    parser.add_argument("--view", action="store_true",
+                        help="show an experiment in meshcat (a browser page) and wait for Enter")
+    parser.add_argument("--html", default=None, metavar="OUT.html",
+                        help="save the meshcat scene of an experiment as a self-contained page")
+    parser.add_argument("--view-experiment", type=int, choices=(1, 2, 3), default=3,
+                        help="the experiment --view/--html animates (default: 3)")
     parser.set_defaults(func=run)
 
 
@@ -80,6 +87,8 @@ def run(args: argparse.Namespace) -> int:
           "paper's count; FK = kinematics calls (tight); image coordinates in px along the motion")
     if written:
         print(f"figures written to {out.resolve()}/: {', '.join(p.name for p in written)}")
+    if getattr(args, "view", False) or getattr(args, "html", None):
+        _meshcat(args, robot, camera, tight)
     return 0
 
 
@@ -117,3 +126,22 @@ def _figures(out: Path, k: int, exp, checker, result, traj, camera) -> list[Path
     fig.savefig(path, dpi=120)
     paths.append(path)
     return paths
+
+
+def _meshcat(args: argparse.Namespace, robot, camera, checker) -> None:
+    """``--view`` / ``--html``: the arm, frustum and target along one experiment, animated."""
+    from dvc_pin.viz import Viewer, present
+
+    exp = paper_experiments()[args.view_experiment - 1]
+    result = checker.check(exp.q_start, exp.q_end, exp.target)
+    viewer = Viewer(robot, camera=camera)
+    try:
+        viewer.show(exp.q_start)
+        viewer.show_target(exp.target)
+        viewer.show_frustum(depth=1.5)
+        viewer.animate_path([exp.q_start, exp.q_end], visibility=[result], seconds_per_segment=4.0)
+        viewer.frame_all()
+        print(f"{exp.name}: {result.reason} (the sight line is red where the check failed)")
+        present(viewer, view=args.view, html=args.html)
+    finally:
+        viewer.close()
