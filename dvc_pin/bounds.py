@@ -426,19 +426,14 @@ def bound_tight_and_accel(
     return min(ell_p, ell_1, ell_2), accel
 
 
-def _cross_columns(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Column-wise cross products of two ``(3, m)`` arrays (np.cross without its overhead)."""
-    return np.array(
-        (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
-    )
-
-
 def end_acceleration(X: np.ndarray, Z: np.ndarray, dq: np.ndarray) -> float:
     """``|dv/ds|`` at one configuration, exactly, for the joint displacement ``dq``.
 
     ``dv/ds = -Rᵀ w`` with ``w = u' - ω × u`` (see :func:`bound_tight_and_accel`),
     ``u = Σ Δq_i X_i``, ``ω = Σ Δq_i z_i`` and ``u' = Σ_i Δq_i (ω_{<i} × X_i - z_i ×
-    V_{<i})`` (:func:`second_order`), all from the Jacobian's columns.
+    V_{<i}) = Σ_i (ω_{<i} × Δq_i X_i + V_{<i} × Δq_i z_i)`` (:func:`second_order`), all
+    from the Jacobian's columns (it agrees with Pinocchio's frame acceleration at
+    ``q̈ = 0``, ``q̇ = Δq``).
 
     Args:
         X: ``(3, m)`` fields of the supporting joints at ``P`` (:func:`velocity_columns`).
@@ -447,13 +442,18 @@ def end_acceleration(X: np.ndarray, Z: np.ndarray, dq: np.ndarray) -> float:
     """
     Zd = Z * dq
     Xd = X * dq
-    omega_lt = np.cumsum(Zd, axis=1) - Zd
-    v_lt = np.cumsum(Xd, axis=1) - Xd
-    du = (_cross_columns(omega_lt, X) - _cross_columns(Z, v_lt)) @ dq
-    u = Xd.sum(axis=1)
-    w = Zd.sum(axis=1)
-    acc = du - np.array((w[1] * u[2] - w[2] * u[1], w[2] * u[0] - w[0] * u[2], w[0] * u[1] - w[1] * u[0]))
-    return math.sqrt(acc @ acc)
+    oc = np.cumsum(Zd, axis=1)
+    vc = np.cumsum(Xd, axis=1)
+    w0, w1, w2 = oc[:, -1].tolist()
+    u0, u1, u2 = vc[:, -1].tolist()
+    oc -= Zd  # ω_{<i}
+    vc -= Xd  # V_{<i}
+    a = np.concatenate((oc, vc), axis=1)
+    b = np.concatenate((Xd, Zd), axis=1)
+    x = float(a[1] @ b[2] - a[2] @ b[1]) - (w1 * u2 - w2 * u1)
+    y = float(a[2] @ b[0] - a[0] @ b[2]) - (w2 * u0 - w0 * u2)
+    z = float(a[0] @ b[1] - a[1] @ b[0]) - (w0 * u1 - w1 * u0)
+    return math.sqrt(x * x + y * y + z * z)
 
 
 def clearance_stays_positive(
