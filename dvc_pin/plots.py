@@ -189,14 +189,21 @@ def plot_bisection_tree(certificate: Certificate, ax=None, *, title=None):
         ax.add_collection(PolyCollection(polys, facecolors=colours, edgecolors="white", linewidths=0.3))
     depth = max((n.depth for n in certificate.tree), default=0)
     if certificate.witness is not None:
-        ax.plot([certificate.witness.s], [certificate.max_depth], marker="x", color="tab:red",
-                ms=10, mew=2, ls="none")
-        depth = max(depth, certificate.max_depth)
+        s_w = certificate.witness.s
+        # the failing sample is the midpoint of the piece being split (one row below it);
+        # an endpoint or cap witness sits on the row of its piece
+        rows = [n.depth + 1 for n in certificate.tree if 0.5 * (n.s_a + n.s_b) == s_w]
+        if not rows:
+            rows = [n.depth for n in certificate.tree if n.s_a <= s_w <= n.s_b] or [0]
+        row = rows[-1]
+        ax.plot([s_w], [row], marker="x", color="tab:red", ms=10, mew=2, ls="none")
+        depth = max(depth, row)
     ax.set_xlim(0.0, 1.0)
     ax.set_ylim(depth + 0.8, -0.8)
     ax.set_xlabel("s (segment parameter)")
     ax.set_ylabel("bisection depth")
-    ax.text(0.99, 0.02, f"{certificate.evaluations} Eq. (1) tests, {certificate.outcome.value}",
+    ax.text(0.99, 0.02, f"{certificate.evaluations} Eq. (1) tests, {certificate.outcome.value}\n"
+            "green: closed, orange: split, x: failing sample",
             transform=ax.transAxes, ha="right", va="bottom", fontsize="small")
     if title:
         ax.set_title(title)

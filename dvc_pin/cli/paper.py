@@ -61,30 +61,36 @@ def run(args: argparse.Namespace) -> int:
     camera = PinholeCamera.paper()
     tight = VisibilityChecker(robot, camera, bound="tight", tolerance=args.tolerance)
     paper = VisibilityChecker(robot, camera, bound="paper", tolerance=args.tolerance)
+    deriv = VisibilityChecker(robot, camera, bound="tight", tolerance=args.tolerance,
+                              derivative_test=True)
     out = Path(args.out)
     if not args.no_figures:
         out.mkdir(parents=True, exist_ok=True)
     print("Dynamic visibility checking, paper §V-A: IRB6600-225/2.55, camera = tool0, "
           "f = 500 px, 640x480 image (joint 6 negated, see dvc_pin.paper)")
     header = (f"{'experiment':<13}{'verdict':>8}{'paper':>8}{'tight':>7}{'Eq.4':>6}{'paper#':>8}"
-              f"{'FK':>5}{'x_i min':>9}{'x_i max':>9}{'y_i min':>9}{'y_i max':>9}{'ms/check':>10}")
+              f"{'FK':>5}{'x_i min':>9}{'x_i max':>9}{'y_i min':>9}{'y_i max':>9}{'ms/check':>10}"
+              f"{'+deriv':>9}")
     print(header)
     print("-" * len(header))
     written = []
     for k, exp in enumerate(paper_experiments(), start=1):
         rt = tight.check(exp.q_start, exp.q_end, exp.target, record=True)
         rp = paper.check(exp.q_start, exp.q_end, exp.target)
+        rd = deriv.check(exp.q_start, exp.q_end, exp.target)
         traj = tight.image_trajectory(exp.q_start, exp.q_end, exp.target, n=2001)
         dt = _best_time(tight, exp, args.repeat)
         agree = "" if rt.visible == exp.paper_visible else "  (differs from the paper)"
         print(f"{exp.name:<13}{_verdict(rt.visible):>8}{_verdict(exp.paper_visible):>8}"
               f"{rt.evaluations:>7}{rp.evaluations:>6}{exp.paper_evaluations:>8}"
               f"{rt.kinematics_calls:>5}{np.nanmin(traj[:, 0]):>9.1f}{np.nanmax(traj[:, 0]):>9.1f}"
-              f"{np.nanmin(traj[:, 1]):>9.1f}{np.nanmax(traj[:, 1]):>9.1f}{1e3 * dt:>10.2f}{agree}")
+              f"{np.nanmin(traj[:, 1]):>9.1f}{np.nanmax(traj[:, 1]):>9.1f}{1e3 * dt:>10.2f}"
+              f"{f'{rd.evaluations}+{rd.derivative_tests}':>9}{agree}")
         if not args.no_figures:
             written += _figures(out, k, exp, tight, rt, traj, camera)
     print("columns: tight / Eq.4 = Eq. (1) tests with bound='tight' / bound='paper'; paper# = the "
-          "paper's count; FK = kinematics calls (tight); image coordinates in px along the motion")
+          "paper's count; FK = kinematics calls (tight); image coordinates in px along the motion; "
+          "+deriv = Eq. (1) tests + derivative tests with derivative_test=True (tight)")
     if written:
         print(f"figures written to {out.resolve()}/: {', '.join(p.name for p in written)}")
     if getattr(args, "view", False) or getattr(args, "html", None):
