@@ -43,7 +43,7 @@ def test_batch_kinematics_agree_with_pinocchio(name, frame, request):
         assert np.allclose(pose.rotation @ p + pose.translation, target)
 
 
-def _tangent_graze(robot, frame_id, q, dq, face, rng):
+def _tangent_graze(robot, frame_id, q, dq, face, rng, camera=CAMERA):
     """A target on frustum face ``face`` at q whose camera-frame velocity is along the face."""
     data = robot.model.createData()
     J = pin.computeFrameJacobian(robot.model, data, q, frame_id, pin.LOCAL_WORLD_ALIGNED)
@@ -51,8 +51,8 @@ def _tangent_graze(robot, frame_id, q, dq, face, rng):
     R, c = pose.rotation, pose.translation
     V = R.T @ (J[:3] @ dq)
     W = R.T @ (J[3:] @ dq)
-    n = CAMERA.frustum.normals[face]
-    corners = CAMERA.corner_directions()
+    n = camera.frustum.normals[face]
+    corners = camera.corner_directions()
     u, w = corners[face], corners[(face + 1) % 4]
     m = np.cross(n, W)  # d/ds (n . p) = -n.V - p.(n x W)
     alpha = rng.uniform(0.3, 2.5)
@@ -67,8 +67,9 @@ def _tangent_graze(robot, frame_id, q, dq, face, rng):
 def _cases(robot, checker, rng, n):
     """(q_a, q_b, target, kind) cases: targets in view, on a face, and tangent grazes."""
     frame_id = checker.chain.frame_id
+    camera = checker.camera
     cases = []
-    x0, x1, y0, y1 = CAMERA.image_bounds
+    x0, x1, y0, y1 = camera.image_bounds
     while len(cases) < n:
         q_a = robot.random_configuration(rng)
         u = robot.random_configuration(rng)
@@ -78,16 +79,16 @@ def _cases(robot, checker, rng, n):
         q0 = q_a + s0 * (q_b - q_a)
         pose = robot.fk(q0, checker.frame)
         if kind <= 1:  # in view at s0
-            p = CAMERA.ray(0.6 * rng.uniform(x0, x1), 0.6 * rng.uniform(y0, y1)) * rng.uniform(0.5, 3.0)
+            p = camera.ray(0.6 * rng.uniform(x0, x1), 0.6 * rng.uniform(y0, y1)) * rng.uniform(0.5, 3.0)
             target = pose.rotation @ p + pose.translation
         elif kind == 2:  # on a face at s0, nudged by a tiny amount either way
             face = int(rng.integers(4))
-            corners = CAMERA.corner_directions()
+            corners = camera.corner_directions()
             p = rng.uniform(0.3, 2.0) * corners[face] + rng.uniform(0.1, 2.0) * corners[(face + 1) % 4]
             delta = rng.choice([1e-3, 1e-5, 2e-6, 0.0, -1e-6, -1e-4])
-            target = pose.rotation @ (p + delta * CAMERA.frustum.normals[face]) + pose.translation
+            target = pose.rotation @ (p + delta * camera.frustum.normals[face]) + pose.translation
         else:  # tangent graze at s0
-            found = _tangent_graze(robot, frame_id, q0, q_b - q_a, int(rng.integers(4)), rng)
+            found = _tangent_graze(robot, frame_id, q0, q_b - q_a, int(rng.integers(4)), rng, camera)
             if found is None:
                 continue
             target, normal = found
@@ -96,13 +97,23 @@ def _cases(robot, checker, rng, n):
     return cases
 
 
+DEPTH_CAMERA = PinholeCamera.paper(margin_px=8.0, near=0.4, far=2.5)
+
+
 @pytest.mark.parametrize(
-    ("name", "n", "seed", "derivative_test"),
-    [("irb6600", 300, 1, False), ("ur5", 200, 2, False), ("irb6600", 200, 3, True)],
+    ("name", "n", "seed", "derivative_test", "camera"),
+    [
+        ("irb6600", 300, 1, False, CAMERA),
+        ("ur5", 200, 2, False, CAMERA),
+        ("irb6600", 200, 3, True, CAMERA),
+        ("ur5", 100, 4, True, DEPTH_CAMERA),
+    ],
+    ids=["irb6600", "ur5", "irb6600-derivative", "ur5-derivative-margin-near-far"],
 )
-def test_sound_against_dense_sampling_including_grazing(name, n, seed, derivative_test, request):
+def test_sound_against_dense_sampling_including_grazing(name, n, seed, derivative_test, camera,
+                                                        request):
     robot = request.getfixturevalue(name)
-    chk = VisibilityChecker(robot, CAMERA, max_evaluations=20_000, derivative_test=derivative_test)
+    chk = VisibilityChecker(robot, camera, max_evaluations=20_000, derivative_test=derivative_test)
     rng = np.random.default_rng(seed)
     s = np.linspace(0.0, 1.0, 2001)
     counts = {"visible": 0, "not visible": 0, "grazing": 0, "oracle outside": 0}
@@ -110,7 +121,7 @@ def test_sound_against_dense_sampling_including_grazing(name, n, seed, derivativ
         result = chk.check(q_a, q_b, target)
         grid = np.append(s, s0)
         p = chk.target_in_camera_batch(q_a + grid[:, None] * (q_b - q_a), target)
-        d = CAMERA.frustum.clearance(p)
+        d = camera.frustum.clearance(p)
         outside = bool((d <= 0).any())
         if outside:
             counts["oracle outside"] += 1
