@@ -44,7 +44,7 @@ from dvc_pin.robot import Robot
 
 __all__ = ["CollisionChecker", "CollisionResult", "CollisionWitness"]
 
-_BOUNDS = ("tight", "independent")
+_BOUNDS = ("tight", "exact", "independent")
 
 
 @dataclass(frozen=True)
@@ -96,12 +96,13 @@ def _srdf_disabled(path: Path) -> set[frozenset[str]]:
 class _Sample:
     """A provider payload: the configuration, the distances seen there, lazy radii D."""
 
-    __slots__ = ("q", "distances", "radii")
+    __slots__ = ("q", "distances", "radii", "s")
 
-    def __init__(self, q: np.ndarray, distances: np.ndarray):
+    def __init__(self, q: np.ndarray, distances: np.ndarray, s: float):
         self.q = q
         self.distances = distances
         self.radii: np.ndarray | None = None
+        self.s = s  # the parameter of q on the checked segment
 
 
 class _Provider:
@@ -126,13 +127,15 @@ class CollisionChecker:
         srdf: SRDF whose ``disable_collisions`` pairs are skipped; default the
             robot's own (``robot.srdf_path``); ``False`` for none.
         padding: clearance the motion must keep [m], ≥ 0.
-        bound: ``"tight"`` (segment radii and config-independent ones, the smaller) or
+        bound: ``"tight"`` (config-independent radii, and segment radii from the
+            configurations at the segment's ends, the smaller), ``"exact"`` (the same
+            with the segment radii recomputed at every sample: fewest Eq. (1) tests,
+            more time in Python) or
             ``"independent"`` (config-independent radii only).
         tolerance: a sample closer than ``padding + tolerance`` fails the check [m].
         max_evaluations: cap on Eq. (1) tests per check (reaching it = not free).
         convex_hulls: replace robot meshes by their convex hulls (see module docs).
-        try_tight: with ``bound="tight"``, the segment bound (which costs a radii
-            computation per sample) is tried only for pairs whose config-independent
+        try_tight: the segment bound is tried only for pairs whose config-independent
             ℓ fails Eq. (1) by less than this factor (``room > try_tight · ℓ``); the
             others are split at once. A speed knob: every value is sound (0: always try).
     """
@@ -252,6 +255,15 @@ class CollisionChecker:
             self._geom1, self._geom2 = b.dir_geom[self._dir1], b.dir_geom[self._dir2]
         self._queries = 0
         self.provider = _Provider(self)
+        self._begin(np.zeros(model.nq), np.zeros(model.nq))
+
+    def _begin(self, q_a: np.ndarray, q_b: np.ndarray) -> None:
+        """Remember the segment being checked (for the samples' parameters and ``D``)."""
+        self._root_a = q_a
+        self._root_dq = q_b - q_a
+        norm = float(self._root_dq @ self._root_dq)
+        self._root_inv = 1.0 / norm if norm > 0 else 0.0
+        self._root = None
 
     # --------------------------------------------------------------- provider
     def channel_name(self, channel: int) -> str:
@@ -267,7 +279,8 @@ class CollisionChecker:
         compute = pin.computeDistance
         d = np.array([compute(gm, gd, int(c)).min_distance for c in channels])
         self._queries += len(channels)
-        sample = _Sample(q, np.full(self.n_channels, np.nan))
+        s = float((q - self._root_a) @ self._root_dq) * self._root_inv if self._root_inv else 0.0
+        sample = _Sample(q, np.full(self.n_channels, np.nan), s)
         sample.distances[channels] = d
         return d, sample
 
@@ -278,26 +291,58 @@ class CollisionChecker:
             sample.radii = self.bounds.radii(self.data)
         return sample.radii
 
+    def _root_envelope(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``D`` at both ends of the checked segment and the slope ``T`` over it (lazy)."""
+        if self._root is None:
+            b = self.bounds
+            slope = b.slope_matrix @ np.abs(self._root_dq)[b.idx_q]
+            ends = []
+            for q in (self._root_a, self._root_a + self._root_dq):
+                pin.forwardKinematics(self.model, self.data, q)
+                ends.append(b.radii(self.data))
+            self._root = (ends[0], ends[1], slope)
+        return self._root
+
+    def _radii_at(self, s: float) -> np.ndarray:
+        """Upper bounds on ``D`` at parameter ``s``: ``min(D(0) + T s, D(1) + T (1 − s))``.
+
+        ``R_j`` is ``T``-Lipschitz in ``s`` on the checked segment (see
+        :mod:`dvc_pin.collision_bounds`), so both lines bound it; the 1e-9 and 1e-12 m
+        cover the rounding of ``s`` recovered from the sample's configuration and of the
+        configuration itself.
+        """
+        D_0, D_1, slope = self._root_envelope()
+        s = min(max(s, 0.0), 1.0)
+        return np.minimum(D_0 + slope * (s + 1e-9), D_1 + slope * (1.0 + 1e-9 - s)) + 1e-12
+
     def travel_bound(self, q_a, payload_a, q_b, payload_b, channels: np.ndarray) -> np.ndarray:
         """ℓ of each of ``channels`` on ``[q_a, q_b]`` (see :mod:`dvc_pin.collision_bounds`).
 
-        The config-independent bound comes first; with ``bound="tight"`` the segment
-        bound (which needs the radii ``D`` at both ends, computed once per sample and
-        only when needed) replaces it, when smaller, for the pairs it would not clear but
-        nearly does (see ``try_tight``). Either value is a sound ℓ.
+        The config-independent bound comes first. For the pairs it does not clear but
+        nearly does (``room > try_tight · ℓ``), the segment bound replaces it when
+        smaller: with ``bound="exact"`` from the radii ``D`` computed at both ends of
+        this piece; with ``bound="tight"`` from ``D`` computed at the two ends of the
+        whole checked segment only and carried inside by their Lipschitz envelope
+        (:meth:`_radii_at`) — two radii computations per check instead of one per
+        sample. Every value is a sound ℓ.
         """
         b = self.bounds
         steps = np.abs(q_b - q_a)[b.idx_q]
         ell = self._ci1[channels] @ steps
         if self._has_self:
             ell = np.minimum(ell, self._ci2[channels] @ steps)
-        if self.bound != "tight":
+        if self.bound == "independent":
             return ell
         room = payload_a.distances[channels] + payload_b.distances[channels] - 2.0 * self.padding
         need = (ell >= room) & (room > self.try_tight * ell)
         if not need.any():
             return ell
-        radius = b.segment_radii(self._radii(payload_a), self._radii(payload_b), steps)
+        if self.bound == "exact":
+            D_a, D_b = self._radii(payload_a), self._radii(payload_b)
+        else:
+            D_a = payload_a.radii if payload_a.radii is not None else self._radii_at(payload_a.s)
+            D_b = payload_b.radii if payload_b.radii is not None else self._radii_at(payload_b.s)
+        radius = b.segment_radii(D_a, D_b, steps)
         c = channels[need]
         tight = (self._mask1[c] * radius[self._geom1[c]]) @ steps
         if self._has_self:
@@ -315,6 +360,7 @@ class CollisionChecker:
         q_a = self.robot.check_q(q_a, name="q_a")
         q_b = self.robot.check_q(q_b, name="q_b")
         self._queries = 0
+        self._begin(q_a, q_b)
         cert = certify(
             self.provider,
             q_a,

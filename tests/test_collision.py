@@ -233,21 +233,20 @@ def test_sound_against_dense_sampling_ur5_among_boxes_with_self_collision():
     assert free >= 40 and confirmed >= 20, (free, not_free, confirmed)
 
 
-def test_independent_bound_is_sound_and_costs_more_tests():
+def test_every_bound_is_sound_and_tighter_costs_fewer_tests():
     scene = load_scene("bin_picking")
-    tight = CollisionChecker(scene.robot, scene)
-    independent = CollisionChecker(scene.robot, scene, bound="independent")
+    checkers = {k: CollisionChecker(scene.robot, scene, bound=k) for k in ("exact", "tight", "independent")}
     rng = np.random.default_rng(9)
-    qs = _near_bin_configurations(scene, tight, rng, 60)
-    totals = {"tight": 0, "independent": 0}
+    qs = _near_bin_configurations(scene, checkers["tight"], rng, 80)
+    totals = dict.fromkeys(checkers, 0)
     for q_a, q_b in zip(qs[::2], qs[1::2], strict=True):
-        r_t, r_i = tight.check(q_a, q_b), independent.check(q_a, q_b)
-        if r_i.collision_free:
-            assert not _dense_collides(independent, q_a, q_b, 501)
-        if r_t.collision_free and r_i.collision_free:
-            totals["tight"] += r_t.evaluations
-            totals["independent"] += r_i.evaluations
-    assert totals["tight"] < totals["independent"]
+        results = {k: c.check(q_a, q_b) for k, c in checkers.items()}
+        if any(r.collision_free for r in results.values()):
+            assert not _dense_collides(checkers["tight"], q_a, q_b, 1001)
+        if all(r.collision_free for r in results.values()):
+            for k, r in results.items():
+                totals[k] += r.evaluations
+    assert totals["exact"] <= totals["tight"] < totals["independent"], totals
 
 
 # --------------------------------------------------------------- analytic
@@ -373,6 +372,8 @@ def test_pickles_and_gives_the_same_answers(ur5_checker):
 
 def test_bad_arguments(ur5_checker):
     robot, scene = ur5_checker.robot, ur5_checker.scene
+    with pytest.raises(BadParameterError, match="try_tight"):
+        CollisionChecker(robot, scene, try_tight=2)
     with pytest.raises(BadParameterError, match="bound must be one of"):
         CollisionChecker(robot, scene, bound="loose")
     with pytest.raises(BadParameterError, match="padding"):
