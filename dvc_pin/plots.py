@@ -200,11 +200,11 @@ def plot_bisection_tree(certificate: Certificate, ax=None, *, title=None):
         depth = max(depth, row)
     ax.set_xlim(0.0, 1.0)
     ax.set_ylim(depth + 0.8, -0.8)
-    ax.set_xlabel("s (segment parameter)")
+    ax.set_xlabel(
+        f"s (segment parameter)\n{certificate.evaluations} Eq. (1) tests, "
+        f"{certificate.outcome.value}; green: closed, orange: split, x: failing sample"
+    )
     ax.set_ylabel("bisection depth")
-    ax.text(0.99, 0.02, f"{certificate.evaluations} Eq. (1) tests, {certificate.outcome.value}\n"
-            "green: closed, orange: split, x: failing sample",
-            transform=ax.transAxes, ha="right", va="bottom", fontsize="small")
     if title:
         ax.set_title(title)
     return ax
