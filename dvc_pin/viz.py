@@ -68,8 +68,10 @@ def _hex(rgb: Sequence[float]) -> int:
 
 def _meshcat():
     try:
-        import meshcat
-        import meshcat.geometry as mg
+        with warnings.catch_warnings():  # meshcat's server module imports a deprecated zmq API
+            warnings.simplefilter("ignore", DeprecationWarning)
+            import meshcat
+            import meshcat.geometry as mg
     except ImportError:  # pragma: no cover - a declared dependency
         raise MissingPackageError("meshcat", "to show the robot in a browser") from None
     return meshcat, mg
@@ -796,10 +798,12 @@ class Viewer:
         """
         from IPython.display import HTML
 
-        return HTML(
-            f'<iframe srcdoc="{html.escape(self._vis.static_html(), quote=True)}" '
-            f'style="width: 100%; height: {int(height)}px; border: none"></iframe>'
-        )
+        with warnings.catch_warnings():  # IPython suggests IFrame, which has no srcdoc
+            warnings.simplefilter("ignore", UserWarning)
+            return HTML(
+                f'<iframe srcdoc="{html.escape(self._vis.static_html(), quote=True)}" '
+                f'style="width: 100%; height: {int(height)}px; border: none"></iframe>'
+            )
 
     def save_html(self, path: str | Path) -> Path:
         """Write the scene (and its animation) to a self-contained HTML page.
