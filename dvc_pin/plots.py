@@ -110,7 +110,7 @@ def plot_image_trajectory(points_px, camera: PinholeCamera, ax=None, *, exits=No
     ax.set_xlabel("x_i [px]")
     ax.set_ylabel("y_i [px]")
     ax.grid(True, lw=0.3, alpha=0.6)
-    ax.legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0.0, fontsize="small")
+    ax.legend(loc="best", fontsize="small", framealpha=0.85)  # inside: safe in a grid of Axes
     if title:
         ax.set_title(title)
     return ax
