@@ -49,7 +49,9 @@ def _chromium() -> str:
     )
 
 
-def screenshot(url: str, png: Path, tmp_path: Path, size=(1280, 800)) -> np.ndarray:
+def screenshot(
+    url: str, png: Path, tmp_path: Path, size=(1280, 800), budget_ms: int = 8000
+) -> np.ndarray:
     """Render ``url`` in headless Chromium and return the screenshot as (H, W, 3) floats."""
     png.parent.mkdir(parents=True, exist_ok=True)
     if png.exists():
@@ -60,7 +62,7 @@ def screenshot(url: str, png: Path, tmp_path: Path, size=(1280, 800)) -> np.ndar
         "--enable-unsafe-swiftshader", "--disable-background-networking",
         "--disable-component-update", "--no-first-run", "--disable-gpu-sandbox",
         f"--user-data-dir={profile}", f"--screenshot={png}",
-        f"--window-size={size[0]},{size[1]}", "--virtual-time-budget=8000", url,
+        f"--window-size={size[0]},{size[1]}", f"--virtual-time-budget={budget_ms}", url,
     ]
     result = subprocess.run(command, capture_output=True, text=True, timeout=180)
     assert png.is_file(), f"Chromium wrote no screenshot (exit {result.returncode}):\n{result.stderr[-3000:]}"
@@ -198,3 +200,29 @@ def test_a_mesh_robot_is_drawn_whole(tmp_path):
         image = screenshot(viewer.url, SHOTS / "ur5_visual.png", tmp_path)
     steel = (image[..., 2] - image[..., 0]) > 0.04  # bluish grey; the floor and sky are neutral
     assert steel.mean() > 0.01, f"the UR5 covers {steel.mean():.2%} of the page"
+
+
+def test_animation_moves_the_arm_and_turns_the_sight_line_red(tmp_path):
+    """The saved page plays the path: green sight line on a visible segment, red on a failed one."""
+    from dvc_pin import load_robot, paper_experiments
+
+    exp = paper_experiments()[2]  # Experiment 3: the target leaves the view (s ≈ 0.7)
+    middle = 0.5 * (exp.q_start + exp.q_end)
+    with Viewer(load_robot("irb6600"), camera=PinholeCamera.paper()) as viewer:
+        viewer.show_target(exp.target)
+        viewer.show_frustum(depth=1.5)
+        viewer.animate_path([exp.q_start, middle, exp.q_end], visibility=[True, False],
+                            seconds_per_segment=3.0)
+        viewer.frame_all()
+        page = viewer.save_html(SHOTS / "experiment3_path.html").resolve().as_uri()
+    first = screenshot(page, SHOTS / "experiment3_path_t1.png", tmp_path, budget_ms=1500)
+    second = screenshot(page, SHOTS / "experiment3_path_t4.png", tmp_path, budget_ms=4500)
+
+    def pixels(image, lo, hi):
+        hue, saturation, value = hsv(image)
+        return int(((hue >= lo) & (hue <= hi) & (saturation > 0.6) & (value > 0.3)).sum())
+
+    green, red = (95.0, 150.0), (0.0, 8.0)
+    assert pixels(first, *green) > 30 and pixels(first, *red) < 10, "first segment: green line"
+    assert pixels(second, *red) > 30 and pixels(second, *green) < 10, "second segment: red line"
+    assert np.abs(first - second).mean() > 0.002, "the arm did not move"
