@@ -96,12 +96,13 @@ def _srdf_disabled(path: Path) -> set[frozenset[str]]:
 class _Sample:
     """A provider payload: the configuration, the distances seen there, lazy radii D."""
 
-    __slots__ = ("q", "distances", "radii", "s")
+    __slots__ = ("q", "distances", "radii", "envelope", "s")
 
     def __init__(self, q: np.ndarray, distances: np.ndarray, s: float):
         self.q = q
         self.distances = distances
-        self.radii: np.ndarray | None = None
+        self.radii: np.ndarray | None = None  # exact D
+        self.envelope: np.ndarray | None = None  # an upper bound on D
         self.s = s  # the parameter of q on the checked segment
 
 
@@ -340,15 +341,22 @@ class CollisionChecker:
         if self.bound == "exact":
             D_a, D_b = self._radii(payload_a), self._radii(payload_b)
         else:
-            D_a = payload_a.radii if payload_a.radii is not None else self._radii_at(payload_a.s)
-            D_b = payload_b.radii if payload_b.radii is not None else self._radii_at(payload_b.s)
+            D_a, D_b = self._upper_radii(payload_a), self._upper_radii(payload_b)
         radius = b.segment_radii(D_a, D_b, steps)
+        per_direction = (b.dir_mask * radius[b.dir_geom]) @ steps
         c = channels[need]
-        tight = (self._mask1[c] * radius[self._geom1[c]]) @ steps
+        tight = per_direction[self._dir1[c]]
         if self._has_self:
-            tight = np.minimum(tight, (self._mask2[c] * radius[self._geom2[c]]) @ steps)
+            tight = np.minimum(tight, per_direction[self._dir2[c]])
         ell[need] = np.minimum(ell[need], tight)
         return ell
+
+    def _upper_radii(self, sample: _Sample) -> np.ndarray:
+        if sample.radii is not None:
+            return sample.radii
+        if sample.envelope is None:
+            sample.envelope = self._radii_at(sample.s)
+        return sample.envelope
 
     # ------------------------------------------------------------------ API
     def check(self, q_a: Any, q_b: Any, *, record: bool = False) -> CollisionResult:

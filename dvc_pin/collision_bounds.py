@@ -46,6 +46,13 @@ segment's ends, and ``R_j(s) ≤ min(D_a + T_j s, D_b + T_j (1 − s))``, whose 
 (the "tent" :func:`tent_integral`) bounds ``∫ R_j``. The smaller of this and ``r_j``
 is used for each joint.
 
+**Radii inside a checked segment.** ``R_j`` is ``T_j``-Lipschitz on the whole checked
+segment too (``T_j`` from its ``Δq``), so ``D`` computed at its two ends bounds ``R_j``
+at every inner sample by ``min(D(0) + T_j s, D(1) + T_j (1 − s))``; the tent integral
+stays a bound when fed such upper bounds (it increases with ``D_a`` and ``D_b``). The
+checker's ``bound="tight"`` does this (two radii computations per check);
+``bound="exact"`` recomputes ``D`` at every sample.
+
 **Self pairs.** For two robot geometries the relative motion is bounded twice — the
 points of ``g_2`` seen from ``g_1``'s body and those of ``g_1`` seen from ``g_2``'s —
 with the joints of ``S(g_1) Δ S(g_2)`` only; the smaller is a valid ℓ (Eq. (1) holds
@@ -202,16 +209,16 @@ def _tree_hops(model: pin.Model, hops: np.ndarray, k: int, j: int) -> float:
 def tent_integral(d_a: np.ndarray, d_b: np.ndarray, slope: np.ndarray) -> np.ndarray:
     """``∫₀¹ min(d_a + T s, d_b + T (1 − s)) ds`` elementwise, for ``T`` = ``slope`` + 1e-12.
 
-    The two lines meet at ``s* = (d_b − d_a + T) / (2T)`` (clipped to [0, 1]); the
-    integral is ``d_a s* + T s*²/2 + d_b (1 − s*) + T (1 − s*)²/2``. It bounds the
+    The two lines meet at ``s* = (d_b − d_a + T) / (2T)``; the integral is
+    ``(d_a + d_b)/2 + (T² − h²)/(4T)`` with ``h = d_b − d_a`` (clipped to ``[−T, T]``,
+    which rounding alone can break and which only enlarges the value). It bounds the
     integral of any ``T``-Lipschitz function with values ``d_a``, ``d_b`` at the ends
     (a function Lipschitz with ``slope`` is Lipschitz with the 1e-12 larger ``T`` too;
     the shift only avoids dividing by zero).
     """
     t = slope + 1e-12
-    s_star = np.clip((d_b - d_a + t) / (2.0 * t), 0.0, 1.0)
-    u = 1.0 - s_star
-    return d_a * s_star + d_b * u + 0.5 * t * (s_star * s_star + u * u)
+    h = np.clip(d_b - d_a, -t, t)
+    return 0.5 * (d_a + d_b) + (t * t - h * h) / (4.0 * t)
 
 
 class MotionBounds:
