@@ -383,10 +383,14 @@ class Viewer:
             else:
                 normal = np.asarray(size.get("normal", (0.0, 0.0, 1.0)), float)
                 offset = float(size.get("offset", 0.0))
+            length = float(np.linalg.norm(normal))
+            if not length > 0:
+                raise BadParameterError(f"halfspace {getattr(obstacle, 'name', '?')!r}: zero normal")
+            normal, offset = normal / length, offset / length  # the plane normal·x = offset
             T, _ = _pose_x_towards(np.zeros(3), normal)
             T = T[:, [1, 2, 0, 3]]  # the plane's z along the normal
-            T[:3, 3] = offset * normal / np.linalg.norm(normal)
-            T[:3, 3] -= 0.003 * normal  # just below the boundary, clear of the robot's base
+            # just below the boundary, so the robot's base and the grid stay visible
+            T[:3, 3] = (offset - 0.003) * normal
             side = 2.0 * self._floor_half
             return mg.Box([side, side, 0.002]), T
         if isinstance(geom, coal.ShapeBase) and not isinstance(geom, coal.ConvexBase):

@@ -269,3 +269,23 @@ def test_view_opens_the_page_and_waits_for_enter(irb_viewer, monkeypatch, capsys
     assert present(irb_viewer, view=True) is None
     assert opened == [irb_viewer.url]
     assert irb_viewer.url in capsys.readouterr().out
+
+
+def test_viewer_draws_a_scene_with_every_obstacle_kind():
+    from pathlib import Path
+
+    from dvc_pin.scene import load_scene
+
+    scene = load_scene(Path(__file__).parent / "data" / "every_kind.yaml")
+    with Viewer(scene.robot, scene) as viewer:
+        assert viewer.camera_frame == "eye" and viewer.tool_frame == "gripper"
+        page = viewer.visualizer.static_html()
+    assert page.count("handle_command_bytearray") > len(scene.obstacles)
+
+
+def test_halfspace_drawn_on_its_plane_for_a_non_unit_normal(irb_viewer):
+    shape, T = irb_viewer._obstacle_shape(
+        Box("slab", "halfspace", {"normal": (0.0, 0.0, 2.0), "offset": 1.0}, pin.SE3.Identity())
+    )
+    np.testing.assert_allclose(T[:3, 2], [0, 0, 1], atol=1e-12)  # the square's normal
+    assert T[2, 3] == pytest.approx(0.5 - 0.003)  # 2 z <= 1: the plane z = 0.5, drawn just below
