@@ -96,51 +96,12 @@ def colour_counts(image: np.ndarray) -> dict[str, int]:
 
 
 def _bin_picking_viewer() -> Viewer:
-    try:
-        from dvc_pin.scene import load_scene
-    except ImportError:  # before the scene module lands: a bin from primitives
-        return _primitive_bin_viewer()
+    from dvc_pin.scene import load_scene
+
     scene = load_scene("bin_picking")
     viewer = Viewer(scene.robot, scene, PinholeCamera.paper())
     viewer.show(scene.configurations["start"])
     viewer.show_target(scene.targets["pick"])
-    viewer.show_frustum()
-    viewer.frame_all()
-    return viewer
-
-
-def _primitive_bin_viewer() -> Viewer:  # pragma: no cover - only without dvc_pin.scene
-    from dataclasses import dataclass
-
-    import coal
-    import pinocchio as pin
-
-    from dvc_pin import load_robot
-
-    @dataclass
-    class Obstacle:
-        name: str
-        kind: str
-        size: dict
-        placement: pin.SE3
-        geometry: object
-        color: tuple = (0.25, 0.45, 0.75, 1.0)
-
-    class Scene:
-        obstacles = [
-            Obstacle(f"bin/{n}", "box", {"size": s}, pin.SE3(np.eye(3), np.array(c)), coal.Box(*s))
-            for n, s, c in (
-                ("floor", (1.0, 0.96, 0.03), (1.8, 0, 0.015)),
-                ("wall_x-", (0.03, 0.96, 0.53), (1.315, 0, 0.265)),
-                ("wall_x+", (0.03, 0.96, 0.53), (2.285, 0, 0.265)),
-                ("wall_y-", (1.0, 0.03, 0.53), (1.8, -0.465, 0.265)),
-                ("wall_y+", (1.0, 0.03, 0.53), (1.8, 0.465, 0.265)),
-            )
-        ]
-
-    viewer = Viewer(load_robot("irb6600"), Scene(), PinholeCamera.paper())
-    viewer.show([0.0, 0.30747, -0.04377, 0.0, 1.30709, 0.0])
-    viewer.show_target([1.8, 0.1, 0.15])
     viewer.show_frustum()
     viewer.frame_all()
     return viewer

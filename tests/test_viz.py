@@ -117,8 +117,9 @@ def test_viewer_draws_obstacles_from_coal_geometry_or_from_size(irb6600):
 
 
 def test_viewer_with_the_bin_picking_scene():
-    scene_module = pytest.importorskip("dvc_pin.scene")
-    scene = scene_module.load_scene("bin_picking")
+    from dvc_pin.scene import load_scene
+
+    scene = load_scene("bin_picking")
     with Viewer(scene.robot, scene, PinholeCamera.paper()) as viewer:
         assert viewer.camera_frame == scene.camera_frame
         np.testing.assert_allclose(viewer.q, scene.configurations["start"])
