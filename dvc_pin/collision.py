@@ -24,6 +24,8 @@ Modelling choices:
   a hull is fast, and its vertices give the bound's support points. Pass
   ``convex_hulls=False`` to keep the BVH meshes (slower, and a mesh is a surface).
 - ``padding`` [m] is a clearance the motion must keep (the engine's threshold).
+- Clearances are coal's distances with GJK run to an absolute duality gap of 1e-9 m,
+  minus that gap: a lower bound on the true distance, as Eq. (1) needs.
 """
 
 from __future__ import annotations
@@ -45,6 +47,7 @@ from dvc_pin.robot import Robot
 __all__ = ["CollisionChecker", "CollisionResult", "CollisionWitness"]
 
 _BOUNDS = ("tight", "exact", "independent")
+_GJK_GAP = 1e-9  # [m] accuracy asked of coal's GJK, subtracted from every distance
 
 
 @dataclass(frozen=True)
@@ -217,6 +220,13 @@ class CollisionChecker:
         for a, b in pairs:
             gm.addCollisionPair(pin.CollisionPair(a, b))
         self.geometry_data = pin.GeometryData(gm)
+        for request in self.geometry_data.distanceRequests:
+            # GJK stops when its duality gap (upper minus lower bound on the distance)
+            # is below _GJK_GAP metres, so the distance it returns exceeds the true one
+            # by at most that much; evaluate() subtracts it.
+            request.gjk_convergence_criterion = coal.GJKConvergenceCriterion.DualityGap
+            request.gjk_convergence_criterion_type = coal.GJKConvergenceCriterionType.Absolute
+            request.gjk_tolerance = _GJK_GAP
         self.pairs = tuple(pairs)
         self.pair_names = tuple((names[a], names[b]) for a, b in pairs)
         self.n_channels = len(pairs)
@@ -278,7 +288,7 @@ class CollisionChecker:
         pin.forwardKinematics(model, data, q)
         pin.updateGeometryPlacements(model, data, gm, gd)
         compute = pin.computeDistance
-        d = np.array([compute(gm, gd, int(c)).min_distance for c in channels])
+        d = np.array([compute(gm, gd, int(c)).min_distance for c in channels]) - _GJK_GAP
         self._queries += len(channels)
         s = float((q - self._root_a) @ self._root_dq) * self._root_inv if self._root_inv else 0.0
         sample = _Sample(q, np.full(self.n_channels, np.nan), s)

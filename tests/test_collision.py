@@ -293,7 +293,7 @@ def test_sphere_sliding_past_a_box(tmp_path, gap, padding, free, reason):
     result = checker.check([-2.0], [2.0])
     assert result.collision_free is free and result.reason == reason
     if free:
-        assert result.certificate.min_clearance >= gap - 1e-9
+        assert result.certificate.min_clearance >= gap - 2e-9
         assert result.evaluations > 1 and result.distance_queries >= result.certificate.samples
     else:
         w = result.witness
@@ -308,7 +308,7 @@ def test_sphere_swinging_past_a_box(tmp_path):
     checker = CollisionChecker(scene.robot, scene)
     result = checker.check([0.0], [np.pi])
     assert result.collision_free
-    assert result.certificate.min_clearance >= 0.3 - 1e-9
+    assert result.certificate.min_clearance >= 0.3 - 2e-9
     assert checker.clearance([np.pi / 2]) == (pytest.approx(0.3, abs=1e-6), ("arm_0", "box"))
     closer = _one_joint_scene(tmp_path, "revolute", (0.0, 1.15, 0.0))
     result = CollisionChecker(closer.robot, closer).check([0.0], [np.pi])
