@@ -291,6 +291,10 @@ class CollisionChecker:
         d = np.array([compute(gm, gd, int(c)).min_distance for c in channels]) - _GJK_GAP
         self._queries += len(channels)
         s = float((q - self._root_a) @ self._root_dq) * self._root_inv if self._root_inv else 0.0
+        if self.bound == "tight":
+            off = self._root_a + s * self._root_dq - q  # q must lie on the segment being checked
+            if np.abs(off).max() > 1e-12:
+                s = np.nan  # (e.g. certify() called on the provider directly): no envelope
         sample = _Sample(q, np.full(self.n_channels, np.nan), s)
         sample.distances[channels] = d
         return d, sample
@@ -318,13 +322,14 @@ class CollisionChecker:
         """Upper bounds on ``D`` at parameter ``s``: ``min(D(0) + T s, D(1) + T (1 − s))``.
 
         ``R_j`` is ``T``-Lipschitz in ``s`` on the checked segment (see
-        :mod:`dvc_pin.collision_bounds`), so both lines bound it; the 1e-9 and 1e-12 m
-        cover the rounding of ``s`` recovered from the sample's configuration and of the
-        configuration itself.
+        :mod:`dvc_pin.collision_bounds`), so both lines bound it. The 1e-9 in ``s`` and
+        the 1e-10 m cover the rounding of ``s`` recovered from the sample's configuration
+        and a configuration off the segment by at most 1e-12 rad (checked in
+        :meth:`evaluate`; its radii move by at most ``1e-12 Σ r_m``).
         """
         D_0, D_1, slope = self._root_envelope()
         s = min(max(s, 0.0), 1.0)
-        return np.minimum(D_0 + slope * (s + 1e-9), D_1 + slope * (1.0 + 1e-9 - s)) + 1e-12
+        return np.minimum(D_0 + slope * (s + 1e-9), D_1 + slope * (1.0 + 1e-9 - s)) + 1e-10
 
     def travel_bound(self, q_a, payload_a, q_b, payload_b, channels: np.ndarray) -> np.ndarray:
         """ℓ of each of ``channels`` on ``[q_a, q_b]`` (see :mod:`dvc_pin.collision_bounds`).
@@ -362,8 +367,11 @@ class CollisionChecker:
         return ell
 
     def _upper_radii(self, sample: _Sample) -> np.ndarray:
+        """``D`` at a sample, or the envelope's upper bound on it (exact off the segment)."""
         if sample.radii is not None:
             return sample.radii
+        if not np.isfinite(sample.s):
+            return self._radii(sample)
         if sample.envelope is None:
             sample.envelope = self._radii_at(sample.s)
         return sample.envelope

@@ -421,3 +421,20 @@ def test_cli_check_collision(capsys):
     assert "neither a named configuration" in capsys.readouterr().err
     assert main(["check-collision", "bin_picking", "start", "1,2"]) == 2
     assert "must have 6 numbers" in capsys.readouterr().err
+
+
+def test_provider_used_directly_on_another_segment_stays_sound():
+    """The tight envelope belongs to the segment check() set up; other segments get exact radii."""
+    from dvc_pin.certifier import certify
+
+    scene = load_scene("bin_picking")
+    checker = CollisionChecker(scene.robot, scene)
+    start, pick, corner = (scene.configurations[k] for k in ("start", "pick", "corner"))
+    checker.check(start, pick)  # leaves the envelope of start -> pick behind
+    direct = certify(checker.provider, start, corner)
+    again = checker.check(start, corner)
+    assert direct.certified == again.collision_free
+    _, sample = checker.evaluate(corner, np.arange(checker.n_channels))
+    assert np.isfinite(sample.s)  # on the segment of the last check
+    _, sample = checker.evaluate(pick, np.arange(checker.n_channels))
+    assert not np.isfinite(sample.s)
