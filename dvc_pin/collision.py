@@ -311,10 +311,11 @@ class CollisionChecker:
         if self._root is None:
             b = self.bounds
             slope = b.slope_matrix @ np.abs(self._root_dq)[b.idx_q]
-            ends = []
+            H = []
             for q in (self._root_a, self._root_a + self._root_dq):
                 pin.forwardKinematics(self.model, self.data, q)
-                ends.append(b.radii(self.data))
+                H.append([M.homogeneous for M in self.data.oMi])
+            ends = b.radii_of(np.array(H))
             self._root = (ends[0], ends[1], slope)
         return self._root
 

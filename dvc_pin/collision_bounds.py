@@ -36,6 +36,10 @@ max_P |p| + ρ`` is constant, and ``|o_k − o_j|`` is at most the sum of the *h
 invariant: ``o_m`` (on axis ``m``) and ``o_parent(m)`` are both fixed in link
 ``parent(m)`` — for a prismatic ``m`` its origin slides, and the hop is the largest
 over its joint limits (the distance is convex in ``q_m``, so an end of the range).
+Any other point of each axis works as well (every point of axis ``m`` is fixed in
+links ``parent(m)`` and ``m``); a second chain takes each axis's point nearest its
+parent's (shorter hops where joint origins sit offset along their axes, as on the UR
+arms), and ``r_j`` is the smaller of the two chains' values.
 
 **Segment radius** (tighter on short segments). ``R_j(s)`` changes only through the
 joints between axis ``j`` and the body (the path ``P(j, b) = (S(j) Δ S(b)) \ {j}``:
@@ -193,6 +197,42 @@ def path_joints(model: pin.Model, body_a: int, body_b: int) -> list[int]:
     return sorted((sa ^ sb) - {0})
 
 
+def _feet_chain(model: pin.Model, revolute: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """A second chain of axis points: each revolute axis's foot of its parent's point.
+
+    ``p_0`` is the world origin; for a revolute joint ``m``, ``p_m`` is the point of
+    axis ``m`` nearest ``p_parent(m)`` (any point of the axis is fixed in both link
+    ``parent(m)`` and link ``m``, so ``|p_m − p_parent(m)|`` is the same in every
+    configuration, and is computed at one); a prismatic joint keeps its origin and the
+    origin hop over its limits. Returns the hops and, per joint, ``p_m`` in joint
+    ``m``'s own frame (0 for the origin).
+    """
+    data = model.createData()
+    q0 = np.clip(pin.neutral(model), model.lowerPositionLimit, model.upperPositionLimit)
+    pin.forwardKinematics(model, data, q0)
+    origin_hops = hop_lengths(model)
+    points = [np.zeros(3)]  # world positions of p_m at q0
+    hops = np.zeros(model.njoints)
+    offsets = np.zeros((model.njoints, 3))
+    for m in range(1, model.njoints):
+        oMi = data.oMi[m]
+        parent_point = points[model.parents[m]]
+        if revolute[m - 1]:
+            z = oMi.rotation @ _local_axis(model, m)
+            o = oMi.translation
+            foot = o + ((parent_point - o) @ z) * z
+            hops[m] = float(np.linalg.norm(foot - parent_point))
+            offsets[m] = oMi.actInv(foot)
+            points.append(foot)
+        else:
+            # the origin hop bound holds from the parent's origin; from another point of
+            # the parent add the distance between the two (both fixed in the parent)
+            parent_origin = data.oMi[model.parents[m]].translation if model.parents[m] else np.zeros(3)
+            hops[m] = origin_hops[m] + float(np.linalg.norm(parent_point - parent_origin))
+            points.append(np.asarray(oMi.translation, dtype=float).copy())
+    return hops, offsets
+
+
 def _tree_hops(model: pin.Model, hops: np.ndarray, k: int, j: int) -> float:
     """Sum of hops along the tree path between joint origins ``o_k`` and ``o_j``."""
     ak, aj = _ancestors(model, k), _ancestors(model, j)
@@ -257,11 +297,14 @@ class MotionBounds:
         self._points_h = np.c_[self.points_local, np.ones(self._n_points)].T  # (4, Np)
         self._point_range = np.arange(self._n_points)
         self._prismatic = ~revolute
-        # Config-independent radii r[g, j] (joint j = 1..n at column j-1).
+        # Config-independent radii r[g, j] (joint j = 1..n at column j-1), the smaller
+        # over two chains of axis points: the joint origins, and the feet chain.
+        feet_hops, feet_offset = _feet_chain(model, revolute)
         r = np.zeros((G, n))
         for g, sup in enumerate(supports):
             k = sup.joint
             rho_k = float(np.max(np.linalg.norm(sup.points, axis=1))) + sup.radius
+            rho_feet = float(np.max(np.linalg.norm(sup.points - feet_offset[k], axis=1))) + sup.radius
             for j in range(1, n + 1):
                 if not revolute[j - 1]:
                     r[g, j - 1] = 1.0
@@ -271,7 +314,10 @@ class MotionBounds:
                     d = np.linalg.norm(p - np.outer(p @ a, a), axis=1)
                     r[g, j - 1] = float(d.max()) + sup.radius
                 else:
-                    r[g, j - 1] = rho_k + _tree_hops(model, hops, k, j)
+                    r[g, j - 1] = min(
+                        rho_k + _tree_hops(model, hops, k, j),
+                        rho_feet + _tree_hops(model, feet_hops, k, j),
+                    )
         self.r_independent = r
         # Slopes of the segment radii: T[g, j] = Σ_m pm[g, j, m] |Δq_m|.
         pm = np.zeros((G, n, n))
@@ -296,20 +342,27 @@ class MotionBounds:
         Exact on the support points (plus ρ); prismatic columns are 1 (their unit field).
         With the axis through ``o`` along unit ``z``, ``dist(x)² = |x − o|² − ((x − o)·z)²``.
         """
-        H = np.array([M.homogeneous for M in data.oMi])  # (njoints, 4, 4)
-        # every point in every joint's frame, then each point's own joint: (Np, 3)
-        W = (H[:, :3, :].reshape(-1, 4) @ self._points_h).reshape(-1, 3, self._n_points)
-        W = W[self.point_joint, :, self._point_range]
-        origins = H[1:, :3, 3]
-        axes = H[1:, :3, :3] @ self.local_axes[:, :, None]
-        axes = axes[:, :, 0]
-        along = W @ axes.T - (origins * axes).sum(1)
-        rel_sq = (W * W).sum(1)[:, None] - 2.0 * (W @ origins.T) + (origins * origins).sum(1)
+        return self.radii_of(np.array([[M.homogeneous for M in data.oMi]]))[0]
+
+    def radii_of(self, H: np.ndarray) -> np.ndarray:
+        """:meth:`radii` for ``(c, njoints, 4, 4)`` joint placements of ``c`` configurations."""
+        c = H.shape[0]
+        # every point in every joint's frame, then each point's own joint: (c, Np, 3)
+        W = (H[:, :, :3, :].reshape(-1, 4) @ self._points_h).reshape(c, -1, 3, self._n_points)
+        W = W[:, self.point_joint, :, self._point_range].transpose(1, 0, 2)
+        origins = H[:, 1:, :3, 3]  # (c, n, 3)
+        axes = (H[:, 1:, :3, :3] @ self.local_axes[:, :, None])[..., 0]
+        along = W @ axes.transpose(0, 2, 1) - (origins * axes).sum(2)[:, None, :]
+        rel_sq = (
+            (W * W).sum(2)[:, :, None]
+            - 2.0 * (W @ origins.transpose(0, 2, 1))
+            + (origins * origins).sum(2)[:, None, :]
+        )
         dist_sq = rel_sq - along * along
-        D = np.sqrt(np.maximum(np.maximum.reduceat(dist_sq, self.starts, axis=0), 0.0))
+        D = np.sqrt(np.maximum(np.maximum.reduceat(dist_sq, self.starts, axis=1), 0.0))
         D += self.rho[:, None]
         if self._prismatic.any():
-            D[:, self._prismatic] = 1.0
+            D[:, :, self._prismatic] = 1.0
         return D
 
     def joint_steps(self, dq: np.ndarray) -> np.ndarray:
