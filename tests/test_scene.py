@@ -135,7 +135,8 @@ def test_base_placement_camera_tool_targets(every_kind):
     assert volume.contains([1.5, 0, 1]) and not volume.contains([0, 0, 1])
     points = volume.sample(np.random.default_rng(0), 50)
     assert points.shape == (50, 3) and all(volume.contains(p) for p in points)
-    # the base geometry moved with the base
+    # the base frame and geometry moved with the base
+    assert robot.fk(q, "base_link").isApprox(T_world_base, 1e-12)
     base_geom = robot.collision_model.geometryObjects[0]
     assert base_geom.parentJoint == 0
     assert not np.allclose(base_geom.placement.translation, [-0.163, 0, 0.185])
