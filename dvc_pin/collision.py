@@ -48,7 +48,6 @@ __all__ = ["CollisionChecker", "CollisionResult", "CollisionWitness"]
 
 _BOUNDS = ("tight", "exact", "independent")
 _GJK_GAP = 1e-9  # [m] accuracy asked of coal's GJK, subtracted from every distance
-_CACHE_SIZE = 4096  # configurations whose distances (all pairs) are remembered
 
 
 @dataclass(frozen=True)
@@ -69,8 +68,7 @@ class CollisionResult:
         collision_free: True only when certified (never for a collision, a clearance
             within the padding or tolerance, or the evaluation cap).
         evaluations: Eq. (1) tests (one per sub-segment and pair).
-        distance_queries: coal distance computations (the end of an earlier check,
-            remembered with all its pairs' distances, costs none).
+        distance_queries: coal distance computations.
         witness: where it failed (None when free).
         reason: "collision-free", "collision", "within padding",
             "grazing within tolerance" or "evaluation cap reached".
@@ -267,11 +265,6 @@ class CollisionChecker:
             self._mask1, self._mask2 = b.dir_mask[self._dir1], b.dir_mask[self._dir2]
             self._geom1, self._geom2 = b.dir_geom[self._dir1], b.dir_geom[self._dir2]
         self._queries = 0
-        self._all_channels = np.arange(self.n_channels)
-        # Distances of every pair at recently seen configurations: a roadmap checks each
-        # vertex as the end of many edges, and the engine evaluates both ends with all
-        # pairs. The geometry never changes, so a remembered value is the value.
-        self._endpoint_cache: dict[bytes, np.ndarray] = {}
         self.provider = _Provider(self)
         self._begin(np.zeros(model.nq), np.zeros(model.nq))
 
@@ -291,21 +284,12 @@ class CollisionChecker:
 
     def evaluate(self, q: np.ndarray, channels: np.ndarray) -> tuple[np.ndarray, Any]:
         """Distances of the ``channels`` pairs at ``q`` [m], and a payload for :meth:`travel_bound`."""
-        full = len(channels) == self.n_channels and np.array_equal(channels, self._all_channels)
-        key = q.tobytes() if full else b""
-        d = self._endpoint_cache.get(key) if full else None
-        if d is None:
-            model, data, gm, gd = self.model, self.data, self.geometry_model, self.geometry_data
-            pin.forwardKinematics(model, data, q)
-            pin.updateGeometryPlacements(model, data, gm, gd)
-            compute = pin.computeDistance
-            d = np.array([compute(gm, gd, int(c)).min_distance for c in channels]) - _GJK_GAP
-            self._queries += len(channels)
-            if full:
-                if len(self._endpoint_cache) >= _CACHE_SIZE:
-                    self._endpoint_cache.pop(next(iter(self._endpoint_cache)))
-                self._endpoint_cache[key] = d
-        d = d.copy()
+        model, data, gm, gd = self.model, self.data, self.geometry_model, self.geometry_data
+        pin.forwardKinematics(model, data, q)
+        pin.updateGeometryPlacements(model, data, gm, gd)
+        compute = pin.computeDistance
+        d = np.array([compute(gm, gd, int(c)).min_distance for c in channels]) - _GJK_GAP
+        self._queries += len(channels)
         s = float((q - self._root_a) @ self._root_dq) * self._root_inv if self._root_inv else 0.0
         if self.bound == "tight":
             off = self._root_a + s * self._root_dq - q  # q must lie on the segment being checked

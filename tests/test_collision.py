@@ -439,17 +439,3 @@ def test_provider_used_directly_on_another_segment_stays_sound():
     _, sample = checker.evaluate(pick, np.arange(checker.n_channels))
     assert not np.isfinite(sample.s)
 
-
-def test_endpoint_distances_are_remembered_across_checks():
-    scene = load_scene("bin_picking")
-    checker = CollisionChecker(scene.robot, scene)
-    start, pick, corner = (scene.configurations[k] for k in ("start", "pick", "corner"))
-    first = checker.check(start, pick)
-    second = checker.check(start, corner)  # start's distances come from the cache
-    fresh = CollisionChecker(scene.robot, scene).check(start, corner)
-    assert (second.collision_free, second.evaluations) == (fresh.collision_free, fresh.evaluations)
-    assert second.distance_queries == fresh.distance_queries - checker.n_channels
-    assert first.distance_queries > 0
-    np.testing.assert_array_equal(
-        checker.distances(start), CollisionChecker(scene.robot, scene).distances(start)
-    )
