@@ -26,6 +26,15 @@ Modelling choices:
 - ``padding`` [m] is a clearance the motion must keep (the engine's threshold).
 - Clearances are coal's distances with GJK run to an absolute duality gap of 1e-9 m,
   minus that gap: a lower bound on the true distance, as Eq. (1) needs.
+
+Choosing a bound (``benchmarks/bench_collision.py``, 500 IRB6600 segments near the bin
+and 200 whole-range UR5 segments with self-collision, on a shared 2-core machine):
+``"exact"`` needs the fewest Eq. (1) tests (98 / 229 per segment), ``"tight"`` (the
+default: the smaller of the config-independent and the segment bound) a few more
+(106 / 277), ``"independent"`` the most (155 / 319) — but in Python each segment-bound
+evaluation costs about as much as the samples it saves, so ``"independent"`` is the
+fastest in wall time (0.44 / 0.98 ms per segment against 0.74 / 1.58 for ``"tight"`` and
+0.89 / 2.8 ms for a discrete check at 0.01 rad). All three are sound.
 """
 
 from __future__ import annotations
