@@ -297,8 +297,11 @@ class CollisionChecker:
         pin.forwardKinematics(model, data, q)
         pin.updateGeometryPlacements(model, data, gm, gd)
         compute = pin.computeDistance
-        d = np.array([compute(gm, gd, int(c)).min_distance for c in channels]) - _GJK_GAP
-        self._queries += len(channels)
+        d = np.array([compute(gm, gd, c).min_distance for c in channels.tolist()])
+        d -= _GJK_GAP
+        self._queries += len(d)
+        if self.bound == "independent":
+            return d, None  # the config-independent bound needs nothing from the sample
         s = float((q - self._root_a) @ self._root_dq) * self._root_inv if self._root_inv else 0.0
         if self.bound == "tight":
             off = self._root_a + s * self._root_dq - q  # q must lie on the segment being checked
