@@ -37,3 +37,13 @@ def test_every_robot_folder_has_a_readme():
         if folder.is_dir():
             assert (folder / "README.md").is_file(), folder
             assert (folder / f"{folder.name}.urdf").is_file(), folder
+
+
+def test_readme_python_example_runs(capsys):
+    text = (ROOT / "README.md").read_text()
+    code = re.findall(r"```python\n(.*?)```", text, flags=re.S)[0]
+    exec(compile(code, "README.md", "exec"), {})
+    out = capsys.readouterr().out.splitlines()
+    assert out[0] == "True 25 stays in view"
+    assert out[1] == "True"
+    assert out[2].startswith("True ")
