@@ -439,3 +439,52 @@ def test_provider_used_directly_on_another_segment_stays_sound():
     _, sample = checker.evaluate(pick, np.arange(checker.n_channels))
     assert not np.isfinite(sample.s)
 
+
+@pytest.mark.parametrize("name", ["irb6600", "ur5"])
+def test_tight_envelope_bounds_exceed_measured_travel_on_pieces(name):
+    """bound="tight" on dyadic pieces of a checked segment (radii carried from its two ends).
+
+    For an obstacle pair ℓ must exceed the geometry's travel; for a self pair ℓ is the
+    smaller of the two directions' bounds, so it must exceed the smaller travel.
+    """
+    robot = load_robot(name)
+    checker = CollisionChecker(robot, _far_obstacle_scene(robot), self_collision=True, try_tight=0.0)
+    model, data, gm = checker.model, checker.model.createData(), checker.geometry_model
+    n_robot = checker._n_robot
+    points = [_surface_points(g.geometry, g.placement) for g in gm.geometryObjects[:n_robot]]
+    joints = [g.parentJoint for g in gm.geometryObjects[:n_robot]]
+    channels = np.arange(checker.n_channels)
+    rng = np.random.default_rng(21)
+    tightened = 0
+
+    def travel(traj, g, ref):
+        rel = []
+        for placements in traj:
+            M = placements[ref].actInv(placements[joints[g]])
+            rel.append(points[g] @ M.rotation.T + M.translation)
+        return np.linalg.norm(np.diff(np.array(rel), axis=0), axis=2).sum(0).max()
+
+    for q_a, q_b in _segments(robot, rng, 150):
+        checker._begin(q_a, q_b)
+        depth = int(rng.integers(0, 5))
+        k = int(rng.integers(0, 2**depth))
+        s0, s1 = k / 2**depth, (k + 1) / 2**depth
+        qa, qb = q_a + s0 * (q_b - q_a), q_a + s1 * (q_b - q_a)
+        _, pa = checker.evaluate(qa, channels)
+        _, pb = checker.evaluate(qb, channels)
+        pa.distances[:] = pb.distances[:] = 1e-12  # every pair "in need": tight everywhere
+        ell = checker.travel_bound(qa, pa, qb, pb, channels)
+        steps = np.abs(qb - qa)[checker.bounds.idx_q]
+        ell_ind = np.minimum(checker._ci1 @ steps, checker._ci2 @ steps)
+        tightened += int(np.sum(ell < ell_ind - 1e-9))
+        traj = []
+        for s in np.linspace(0, 1, 41):
+            pin.forwardKinematics(model, data, qa + s * (qb - qa))
+            traj.append([pin.SE3(data.oMi[j]) for j in range(model.njoints)])
+        for c, (a, b) in enumerate(checker.pairs):
+            if b >= n_robot:
+                measured = travel(traj, a, 0)
+            else:
+                measured = min(travel(traj, b, joints[a]), travel(traj, a, joints[b]))
+            assert measured <= ell[c] * (1 + 1e-9) + 1e-12, (name, c, measured, ell[c])
+    assert tightened > 0
