@@ -31,7 +31,10 @@ def register(subparsers) -> None:
     parser.add_argument("--self-collision", action="store_true", help="also check robot self pairs")
     parser.add_argument("--padding", type=float, default=0.0, help="clearance to keep [m]")
     parser.add_argument(
-        "--bound", choices=("tight", "independent"), default="tight", help="travel bound (default tight)"
+        "--bound",
+        choices=("tight", "exact", "independent"),
+        default="tight",
+        help="travel bound (default tight)",
     )
     parser.add_argument("--tolerance", type=float, default=1e-6, help="grazing tolerance [m]")
     parser.add_argument("--json", action="store_true", help="print the result as JSON")
