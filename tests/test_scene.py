@@ -298,3 +298,16 @@ def test_ur5_boxes_scene():
     assert [o.kind for o in scene.obstacles] == ["box", "box", "box"]
     checker = CollisionChecker(scene.robot, scene, self_collision=True)
     assert checker.is_valid(scene.configurations["home"])
+
+
+@pytest.mark.parametrize("suffix", ["obj", "dae"])
+def test_mesh_formats(tmp_path, suffix):
+    import trimesh
+
+    trimesh.creation.box((0.1, 0.2, 0.3)).export(tmp_path / f"box.{suffix}")
+    (tmp_path / "scene.yaml").write_text(
+        f"robot: irb6600\nobstacles:\n  - {{name: crate, mesh: {{file: box.{suffix}}}, xyz: [2, 0, 0]}}\n"
+    )
+    crate = load_scene(tmp_path / "scene.yaml").obstacle("crate")
+    points = np.array(crate.geometry.points())
+    np.testing.assert_allclose(points.max(0) - points.min(0), [0.1, 0.2, 0.3], atol=1e-9)
