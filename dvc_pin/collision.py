@@ -33,8 +33,8 @@ and 200 whole-range UR5 segments with self-collision, on a shared 2-core machine
 default: the smaller of the config-independent and the segment bound) a few more
 (106 / 277), ``"independent"`` the most (155 / 319) — but in Python each segment-bound
 evaluation costs about as much as the samples it saves, so ``"independent"`` is the
-fastest in wall time (0.44 / 0.98 ms per segment against 0.74 / 1.58 for ``"tight"`` and
-0.89 / 2.8 ms for a discrete check at 0.01 rad). All three are sound.
+fastest in wall time (0.37 / 0.90 ms per segment against 0.68 / 1.58 for ``"tight"`` and
+0.88 / 2.83 ms for a discrete check at 0.01 rad). All three are sound.
 """
 
 from __future__ import annotations
