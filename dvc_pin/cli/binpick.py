@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 import time
 from pathlib import Path
 
@@ -58,7 +59,9 @@ def register(subparsers) -> None:
         "--all-edges", action="store_true",
         help="also list each start/goal connection edge (default: a count per end)",
     )
-    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+    parser.add_argument(
+        "--no-progress", action="store_true", help="no progress bar (it is shown only on a terminal)"
+    )
     # meshcat view (issue 6)
     parser.add_argument("--view", action="store_true",
                         help="show the cell and the path in meshcat (a browser page), wait for Enter")
@@ -147,7 +150,8 @@ def run(args: argparse.Namespace) -> int:
         executor = SerialExecutor() if args.workers == 1 else None
         roadmap = Roadmap.build(
             robot, scene, collision, n_vertices=args.vertices, k_neighbours=args.neighbours,
-            seed=args.seed, lazy=args.lazy, executor=executor, progress=not args.no_progress,
+            seed=args.seed, lazy=args.lazy, executor=executor,
+            progress=not args.no_progress and sys.stderr.isatty(),
             workers=args.workers,
         )
         if args.roadmap is not None:
