@@ -31,6 +31,13 @@ per channel`` (True: the channel provably keeps a clearance above ``threshold`` 
 whole piece), tried on the channels Eq. (1) could not close before splitting. It is
 counted apart (``Certificate.second_tests``); ``evaluations`` still counts Eq. (1)
 tests only. With ``second_test=False`` (the default) the engine is exactly Eq. (1).
+
+Optionally a provider may also have ``begin_segment(q_a, q_b)``: the engine then calls
+it once, before any evaluation, and passes every sample's segment parameter,
+``evaluate(q, channels, s)`` with ``q`` computed as ``q_a + s * (q_b - q_a)``, so the
+provider can reuse per-segment quantities (a piece ``[s_0, s_1]`` then moves each joint
+by ``(s_1 - s_0) |q_b - q_a|``) without recovering ``s`` from ``q``. Nothing else changes:
+the same pieces, in the same order, are tested either way.
 """
 
 from __future__ import annotations
@@ -70,6 +77,8 @@ class Provider(Protocol):
         """Upper bounds ℓ on the travel of each of ``channels`` along ``[q_a, q_b]``."""
         ...
 
+    # Optional: begin_segment(q_a, q_b), called once before evaluating; with it the
+    # engine calls evaluate(q, channels, s) with each sample's parameter s.
     # Optional, used only with ``certify(..., second_test=True)``; called right after
     # :meth:`bound` on the same piece, with the channels Eq. (1) left open:
     # def second_test(self, q_a, payload_a, q_b, payload_b, channels, threshold) -> bools
@@ -199,6 +208,7 @@ def certify(
         channels = np.arange(provider.n_channels)
     channels = np.asarray(channels, dtype=np.intp)
     fail_level = threshold + tolerance
+    two_t = 2.0 * threshold
     tree: list[TreeNode] | None = [] if record else None
     samples = 0
     evaluations = 0
@@ -226,8 +236,16 @@ def certify(
     if channels.size == 0:
         return Certificate(True, Outcome.CERTIFIED, 0, 0, np.inf, None, 0, () if record else None)
 
-    d_a, pay_a = provider.evaluate(q_a, channels)
-    d_b, pay_b = provider.evaluate(q_b, channels)
+    evaluate = provider.evaluate
+    bound = provider.bound
+    begin = getattr(provider, "begin_segment", None)
+    if begin is not None:
+        begin(q_a, q_b)
+        d_a, pay_a = evaluate(q_a, channels, 0.0)
+        d_b, pay_b = evaluate(q_b, channels, 1.0)
+    else:
+        d_a, pay_a = evaluate(q_a, channels)
+        d_b, pay_b = evaluate(q_b, channels)
     samples = 2
     d_a = np.asarray(d_a, dtype=float)
     d_b = np.asarray(d_b, dtype=float)
@@ -237,15 +255,25 @@ def certify(
             return failed(s, q, channels, d, Outcome.ENDPOINT)
 
     # Each entry: s_a, s_b, q_a, q_b, payloads, the channels still open and their
-    # clearances at both ends, depth.
+    # clearances at both ends, depth. (Hot loop: plain locals, no per-piece closures,
+    # and no masking when every channel stays open.)
+    count_nonzero = np.count_nonzero
+    asarray = np.asarray
     stack = [(0.0, 1.0, q_a, q_b, pay_a, pay_b, channels, d_a, d_b, 0)]
+    pop = stack.pop
+    push = stack.append
     while stack:
-        s0, s1, qa, qb, pa, pb, chans, da, db, depth = stack.pop()
-        max_depth = max(max_depth, depth)
-        ell = np.asarray(provider.bound(qa, pa, qb, pb, chans), dtype=float)
-        evaluations += chans.size
-        open_mask = ~(ell < da + db - 2.0 * threshold)
-        n_open = int(open_mask.sum())
+        s0, s1, qa, qb, pa, pb, chans, da, db, depth = pop()
+        if depth > max_depth:
+            max_depth = depth
+        ell = asarray(bound(qa, pa, qb, pb, chans), dtype=float)
+        n_chans = chans.size
+        evaluations += n_chans
+        room = da + db
+        if two_t:
+            room -= two_t
+        open_mask = ~(ell < room)
+        n_open = count_nonzero(open_mask)
         if n_open and extra_test is not None:
             idx = np.flatnonzero(open_mask)
             closed = np.asarray(extra_test(qa, pa, qb, pb, chans[idx], threshold), dtype=bool)
@@ -256,12 +284,13 @@ def certify(
                 open_mask[idx[closed]] = False
                 n_open -= n_closed
         if tree is not None:
-            tree.append(TreeNode(s0, s1, depth, int(chans.size), int(chans.size - n_open)))
+            tree.append(TreeNode(s0, s1, depth, int(n_chans), int(n_chans - n_open)))
         if n_open == 0:
             continue
-        chans = chans[open_mask]
-        da = da[open_mask]
-        db = db[open_mask]
+        if n_open != n_chans:
+            chans = chans[open_mask]
+            da = da[open_mask]
+            db = db[open_mask]
         s_mid = 0.5 * (s0 + s1)
         if evaluations >= max_evaluations or not (s0 < s_mid < s1):
             # Report the end of this piece that is closest to failing.
@@ -269,9 +298,12 @@ def certify(
                 return failed(s0, qa, chans, da, Outcome.CAP)
             return failed(s1, qb, chans, db, Outcome.CAP)
         q_mid = q_a + s_mid * dq
-        d_mid, p_mid = provider.evaluate(q_mid, chans)
+        if begin is not None:
+            d_mid, p_mid = evaluate(q_mid, chans, s_mid)
+        else:
+            d_mid, p_mid = evaluate(q_mid, chans)
         samples += 1
-        d_mid = np.asarray(d_mid, dtype=float)
+        d_mid = asarray(d_mid, dtype=float)
         lowest = float(d_mid.min())
         if lowest < min_clearance:
             min_clearance = lowest
@@ -279,8 +311,8 @@ def certify(
             max_depth = max(max_depth, depth + 1)
             return failed(s_mid, q_mid, chans, d_mid)
         # Push the right half first so the left half (earlier in s) is examined first.
-        stack.append((s_mid, s1, q_mid, qb, p_mid, pb, chans, d_mid, db, depth + 1))
-        stack.append((s0, s_mid, qa, q_mid, pa, p_mid, chans, da, d_mid, depth + 1))
+        push((s_mid, s1, q_mid, qb, p_mid, pb, chans, d_mid, db, depth + 1))
+        push((s0, s_mid, qa, q_mid, pa, p_mid, chans, da, d_mid, depth + 1))
 
     return Certificate(
         certified=True,

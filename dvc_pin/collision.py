@@ -25,7 +25,13 @@ Modelling choices:
   ``convex_hulls=False`` to keep the BVH meshes (slower, and a mesh is a surface).
 - ``padding`` [m] is a clearance the motion must keep (the engine's threshold).
 - Clearances are coal's distances with GJK run to an absolute duality gap of 1e-9 m,
-  minus that gap: a lower bound on the true distance, as Eq. (1) needs.
+  minus that gap: a lower bound on the true distance, as Eq. (1) needs. GJK is not
+  warm-started from a pair's previous query, so a distance depends on the
+  configuration only (not on the order of the checks).
+- The all-pair distances at a segment's ends (and the radii ``D`` there, when the bound
+  needs them) are remembered for the last few thousand ends: a roadmap vertex ends
+  many edges. They still count in ``CollisionResult.distance_queries``;
+  ``distances_computed`` says how many coal computed.
 
 Choosing a bound (``benchmarks/bench_collision.py``, 500 IRB6600 segments near the bin
 and 200 whole-range UR5 segments with self-collision, on a shared 2-core machine):
@@ -39,6 +45,7 @@ fastest in wall time (0.37 / 0.90 ms per segment against 0.68 / 1.58 for ``"tigh
 
 from __future__ import annotations
 
+import warnings
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 from pathlib import Path
@@ -57,6 +64,7 @@ __all__ = ["CollisionChecker", "CollisionResult", "CollisionWitness"]
 
 _BOUNDS = ("tight", "exact", "independent")
 _GJK_GAP = 1e-9  # [m] accuracy asked of coal's GJK, subtracted from every distance
+_CACHE_SIZE = 4096  # segment ends whose all-pair distances (and radii) are remembered
 
 
 @dataclass(frozen=True)
@@ -77,11 +85,16 @@ class CollisionResult:
         collision_free: True only when certified (never for a collision, a clearance
             within the padding or tolerance, or the evaluation cap).
         evaluations: Eq. (1) tests (one per sub-segment and pair).
-        distance_queries: coal distance computations.
+        distance_queries: pair distances the check used (one per sample and pair
+            evaluated there), whether computed by coal or remembered: it depends on the
+            segment only, not on what the checker checked before.
         witness: where it failed (None when free).
         reason: "collision-free", "collision", "within padding",
             "grazing within tolerance" or "evaluation cap reached".
         certificate: the engine's :class:`~dvc_pin.certifier.Certificate`.
+        distances_computed: how many of ``distance_queries`` coal computed; the rest
+            were the all-pair distances of a segment end remembered from an earlier
+            check (a roadmap vertex ends many edges).
     """
 
     collision_free: bool
@@ -90,6 +103,7 @@ class CollisionResult:
     witness: CollisionWitness | None
     reason: str
     certificate: Certificate
+    distances_computed: int = 0
 
 
 def _srdf_disabled(path: Path) -> set[frozenset[str]]:
@@ -106,16 +120,22 @@ def _srdf_disabled(path: Path) -> set[frozenset[str]]:
 
 
 class _Sample:
-    """A provider payload: the configuration, the distances seen there, lazy radii D."""
+    """A provider payload: the configuration, the distances seen there, lazy radii D.
 
-    __slots__ = ("q", "distances", "radii", "envelope", "s")
+    ``s`` is the configuration's parameter on the segment being checked (NaN when it is
+    not on it); ``exact_s`` is True when the engine said so (``begin_segment``), so that
+    a piece's joint steps are ``(s_b - s_a) |Δq|`` of the whole segment.
+    """
 
-    def __init__(self, q: np.ndarray, distances: np.ndarray, s: float):
+    __slots__ = ("q", "distances", "radii", "envelope", "s", "exact_s")
+
+    def __init__(self, q: np.ndarray, distances: np.ndarray, s: float, exact_s: bool = False):
         self.q = q
         self.distances = distances
         self.radii: np.ndarray | None = None  # exact D
         self.envelope: np.ndarray | None = None  # an upper bound on D
         self.s = s  # the parameter of q on the checked segment
+        self.exact_s = exact_s
 
 
 class _Provider:
@@ -126,6 +146,7 @@ class _Provider:
         self.channel_name = checker.channel_name
         self.evaluate = checker.evaluate
         self.bound = checker.travel_bound
+        self.begin_segment = checker._begin
 
 
 class CollisionChecker:
@@ -236,6 +257,13 @@ class CollisionChecker:
             request.gjk_convergence_criterion = coal.GJKConvergenceCriterion.DualityGap
             request.gjk_convergence_criterion_type = coal.GJKConvergenceCriterionType.Absolute
             request.gjk_tolerance = _GJK_GAP
+            # No warm start from the pair's previous query: a distance then depends on the
+            # configuration only, never on what was checked before (so remembered segment
+            # ends, process pools and serial runs all give the same numbers).
+            request.gjk_initial_guess = coal.GJKInitialGuess.DefaultGuess
+            with warnings.catch_warnings():  # the switch pinocchio sets is the deprecated one
+                warnings.simplefilter("ignore", DeprecationWarning)
+                request.enable_cached_gjk_guess = False
         self.pairs = tuple(pairs)
         self.pair_names = tuple((names[a], names[b]) for a, b in pairs)
         self.n_channels = len(pairs)
@@ -273,17 +301,48 @@ class CollisionChecker:
             self._ci2 = b.dir_independent[self._dir2]
             self._mask1, self._mask2 = b.dir_mask[self._dir1], b.dir_mask[self._dir2]
             self._geom1, self._geom2 = b.dir_geom[self._dir1], b.dir_geom[self._dir2]
+            # per_direction = flat_mask @ radius.ravel() with the steps folded in per check
+            G, n = b.r_independent.shape
+            flat = np.zeros((len(directions), G * n))
+            for i, g in enumerate(b.dir_geom):
+                flat[i, g * n:(g + 1) * n] = b.dir_mask[i]
+            self._flat_mask = flat
+            self._flat_joint = np.tile(np.arange(n), G)
+            self._any_prismatic = bool(b._prismatic.any())
         self._queries = 0
+        self._cached = 0
+        self._all_channels = np.arange(self.n_channels)
+        self._idx_q = self.bounds.idx_q if self.bounds is not None else np.arange(model.nq)
+        # Segment ends seen recently: q's bytes -> [distances of every pair, radii D or
+        # None]. A roadmap vertex ends ~2k edges; the geometry never changes, so a
+        # remembered value is the value (not pickled: a rebuilt checker starts empty).
+        self._ends: dict[bytes, list] = {}
         self.provider = _Provider(self)
         self._begin(np.zeros(model.nq), np.zeros(model.nq))
 
     def _begin(self, q_a: np.ndarray, q_b: np.ndarray) -> None:
-        """Remember the segment being checked (for the samples' parameters and ``D``)."""
+        """Remember the segment being checked (for the samples' parameters and ``D``).
+
+        Also the per-segment constants of the bounds: the joint steps ``|Δq|`` and the
+        config-independent ℓ of every pair over the whole segment (a piece of share
+        ``w`` has ``w`` times that).
+        """
         self._root_a = q_a
+        self._root_b = q_b
         self._root_dq = q_b - q_a
         norm = float(self._root_dq @ self._root_dq)
         self._root_inv = 1.0 / norm if norm > 0 else 0.0
         self._root = None
+        self._root_steps = steps = np.abs(self._root_dq)[self._idx_q]
+        if self.bounds is not None and self.n_channels:
+            ell = self._ci1 @ steps
+            if self._has_self:
+                ell = np.minimum(ell, self._ci2 @ steps)
+            self._root_ell = ell
+            if self.bound == "tight":
+                self._root_slope = self.bounds.slope_matrix @ steps
+                self._root_flat = self._flat_mask * steps[self._flat_joint]
+                self._slopes: dict[float, tuple] = {}  # per piece share w: T w + 1e-12, ...
 
     # --------------------------------------------------------------- provider
     def channel_name(self, channel: int) -> str:
@@ -291,44 +350,71 @@ class CollisionChecker:
         a, b = self.pair_names[channel]
         return f"{a} / {b}"
 
-    def evaluate(self, q: np.ndarray, channels: np.ndarray) -> tuple[np.ndarray, Any]:
-        """Distances of the ``channels`` pairs at ``q`` [m], and a payload for :meth:`travel_bound`."""
-        model, data, gm, gd = self.model, self.data, self.geometry_model, self.geometry_data
-        pin.forwardKinematics(model, data, q)
-        pin.updateGeometryPlacements(model, data, gm, gd)
-        compute = pin.computeDistance
-        d = np.array([compute(gm, gd, c).min_distance for c in channels.tolist()])
-        d -= _GJK_GAP
+    def evaluate(self, q: np.ndarray, channels: np.ndarray, s: float | None = None) -> tuple[np.ndarray, Any]:
+        """Distances of the ``channels`` pairs at ``q`` [m], and a payload for :meth:`travel_bound`.
+
+        ``s``, when given (by the engine, after :meth:`_begin`), is ``q``'s parameter on
+        the segment being checked; otherwise it is recovered from ``q`` (NaN when ``q``
+        is off that segment). Every pair's distances at a configuration are remembered
+        (for the last ``_CACHE_SIZE`` configurations evaluated with all pairs: the ends
+        of checked segments); they still count in ``distance_queries``.
+        """
+        n_all = self.n_channels
+        full = len(channels) == n_all and np.array_equal(channels, self._all_channels)
+        entry = self._ends.get(q.tobytes()) if full else None
+        if entry is not None:
+            d = entry[0].copy()
+            self._cached += n_all
+        else:
+            model, data, gm, gd = self.model, self.data, self.geometry_model, self.geometry_data
+            pin.updateGeometryPlacements(model, data, gm, gd, q)  # forward kinematics too
+            compute = pin.computeDistance
+            d = np.array([compute(gm, gd, c).min_distance for c in channels.tolist()])
+            d -= _GJK_GAP
+            if full:
+                ends = self._ends
+                if len(ends) >= _CACHE_SIZE:
+                    del ends[next(iter(ends))]
+                entry = ends[q.tobytes()] = [d.copy(), None]
         self._queries += len(d)
-        if self.bound == "independent":
-            return d, None  # the config-independent bound needs nothing from the sample
-        s = float((q - self._root_a) @ self._root_dq) * self._root_inv if self._root_inv else 0.0
-        if self.bound == "tight":
-            off = self._root_a + s * self._root_dq - q  # q must lie on the segment being checked
-            if np.abs(off).max() > 1e-12:
-                s = np.nan  # (e.g. certify() called on the provider directly): no envelope
-        sample = _Sample(q, np.full(self.n_channels, np.nan), s)
-        sample.distances[channels] = d
+        exact_s = s is not None
+        if not exact_s:
+            s = float((q - self._root_a) @ self._root_dq) * self._root_inv if self._root_inv else 0.0
+            if self.bound == "tight":
+                off = self._root_a + s * self._root_dq - q  # q must lie on the segment being checked
+                if np.abs(off).max() > 1e-12:
+                    s = np.nan  # (e.g. certify() called on the provider directly): no envelope
+        if full:
+            sample = _Sample(q, d, s, exact_s)
+        else:
+            distances = np.full(n_all, np.nan)
+            distances[channels] = d
+            sample = _Sample(q, distances, s, exact_s)
         return d, sample
 
     def _radii(self, sample: _Sample) -> np.ndarray:
         """The exact radii ``D`` at a sample, computed once (FK and the support points)."""
         if sample.radii is None:
-            pin.forwardKinematics(self.model, self.data, sample.q)
-            sample.radii = self.bounds.radii(self.data)
+            sample.radii = self._radii_of_q(sample.q)
         return sample.radii
+
+    def _radii_of_q(self, q: np.ndarray) -> np.ndarray:
+        """Exact ``D`` at ``q``; remembered with a segment end's distances when it is one."""
+        entry = self._ends.get(q.tobytes())
+        if entry is not None and entry[1] is not None:
+            return entry[1]
+        pin.forwardKinematics(self.model, self.data, q)
+        D = self.bounds.radii(self.data)
+        if entry is not None:
+            entry[1] = D
+        return D
 
     def _root_envelope(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """``D`` at both ends of the checked segment and the slope ``T`` over it (lazy)."""
         if self._root is None:
             b = self.bounds
-            slope = b.slope_matrix @ np.abs(self._root_dq)[b.idx_q]
-            H = []
-            for q in (self._root_a, self._root_a + self._root_dq):
-                pin.forwardKinematics(self.model, self.data, q)
-                H.append([M.homogeneous for M in self.data.oMi])
-            ends = b.radii_of(np.array(H))
-            self._root = (ends[0], ends[1], slope)
+            slope = b.slope_matrix @ self._root_steps
+            self._root = (self._radii_of_q(self._root_a), self._radii_of_q(self._root_b), slope)
         return self._root
 
     def _radii_at(self, s: float) -> np.ndarray:
@@ -342,7 +428,9 @@ class CollisionChecker:
         """
         D_0, D_1, slope = self._root_envelope()
         s = min(max(s, 0.0), 1.0)
-        return np.minimum(D_0 + slope * (s + 1e-9), D_1 + slope * (1.0 + 1e-9 - s)) + 1e-10
+        E = np.minimum(D_0 + slope * (s + 1e-9), D_1 + slope * (1.0 + 1e-9 - s))
+        E += 1e-10
+        return E
 
     def travel_bound(self, q_a, payload_a, q_b, payload_b, channels: np.ndarray) -> np.ndarray:
         """ℓ of each of ``channels`` on ``[q_a, q_b]`` (see :mod:`dvc_pin.collision_bounds`).
@@ -353,25 +441,92 @@ class CollisionChecker:
         this piece; with ``bound="tight"`` from ``D`` computed at the two ends of the
         whole checked segment only and carried inside by their Lipschitz envelope
         (:meth:`_radii_at`) — two radii computations per check instead of one per
-        sample. Every value is a sound ℓ.
+        sample. Every value is a sound ℓ. The segment bound is computed only for the
+        pairs that need it; ℓ is still the smaller of the two bounds there.
+
+        On a piece ``[s_a, s_b]`` of the segment being checked whose ends' parameters
+        the engine gave (``begin_segment``), the joint steps are ``w |Δq|`` with
+        ``w = s_b − s_a``, so the config-independent ℓ is ``w`` times the segment's
+        (computed once per check in :meth:`_begin`), and the slopes ``T`` of the
+        envelope are ``w`` times the segment's. Otherwise the steps are ``|q_b − q_a|``.
         """
         b = self.bounds
-        steps = np.abs(q_b - q_a)[b.idx_q]
-        ell = self._ci1[channels] @ steps
-        if self._has_self:
-            ell = np.minimum(ell, self._ci2[channels] @ steps)
-        if self.bound == "independent":
-            return ell
-        room = payload_a.distances[channels] + payload_b.distances[channels] - 2.0 * self.padding
-        need = (ell >= room) & (room > self.try_tight * ell)
-        if not need.any():
-            return ell
+        if payload_a is not None and payload_a.exact_s and payload_b.exact_s:
+            w = payload_b.s - payload_a.s
+            ell = self._root_ell[channels] * w
+            if self.bound == "independent":
+                return ell
+            room = payload_a.distances[channels] + payload_b.distances[channels]
+            if self.padding:
+                room -= 2.0 * self.padding
+            need = (ell >= room) & (room > self.try_tight * ell)
+            if not np.count_nonzero(need):
+                return ell
+            if self.bound == "tight":
+                return self._tight_on_piece(payload_a, payload_b, w, channels, need, ell)
+            steps = self._root_steps * w
+        else:
+            w = None
+            steps = np.abs(q_b - q_a)[b.idx_q]
+            ell = self._ci1[channels] @ steps
+            if self._has_self:
+                ell = np.minimum(ell, self._ci2[channels] @ steps)
+            if self.bound == "independent":
+                return ell
+            room = payload_a.distances[channels] + payload_b.distances[channels]
+            if self.padding:
+                room -= 2.0 * self.padding
+            need = (ell >= room) & (room > self.try_tight * ell)
+            if not need.any():
+                return ell
         if self.bound == "exact":
             D_a, D_b = self._radii(payload_a), self._radii(payload_b)
         else:
             D_a, D_b = self._upper_radii(payload_a), self._upper_radii(payload_b)
         radius = b.segment_radii(D_a, D_b, steps)
         per_direction = (b.dir_mask * radius[b.dir_geom]) @ steps
+        c = channels[need]
+        tight = per_direction[self._dir1[c]]
+        if self._has_self:
+            tight = np.minimum(tight, per_direction[self._dir2[c]])
+        ell[need] = np.minimum(ell[need], tight)
+        return ell
+
+    def _tight_on_piece(self, pa: _Sample, pb: _Sample, w: float, channels, need, ell) -> np.ndarray:
+        """``bound="tight"`` on a piece of share ``w`` of the checked segment (engine path).
+
+        The same ℓ as the general path with steps ``w |Δq|``: per joint
+        ``min(r_j, tent(E_a, E_b, w T))`` with the envelope ``E`` at the piece's ends and
+        ``T`` the segment's slopes (:func:`~dvc_pin.collision_bounds.tent_integral`,
+        written out in place), summed over each direction's joints with weights
+        ``w |Δq_j|``; it replaces ℓ of the ``need`` pairs when smaller.
+        """
+        E_a = pa.envelope
+        if E_a is None:
+            E_a = pa.envelope = self._radii_at(pa.s)
+        E_b = pb.envelope
+        if E_b is None:
+            E_b = pb.envelope = self._radii_at(pb.s)
+        slopes = self._slopes.get(w)
+        if slopes is None:
+            t = self._root_slope * w
+            t += 1e-12
+            slopes = self._slopes[w] = (t, -t, t * t, 4.0 * t)
+        t, neg_t, t2, t4 = slopes
+        h = E_b - E_a
+        np.maximum(h, neg_t, out=h)
+        np.minimum(h, t, out=h)
+        h *= h
+        np.subtract(t2, h, out=h)
+        h /= t4
+        radius = E_a + E_b
+        radius *= 0.5
+        radius += h
+        np.minimum(radius, self.bounds.r_independent, out=radius)
+        if self._any_prismatic:
+            radius[:, self.bounds._prismatic] = 1.0
+        per_direction = self._root_flat @ radius.ravel()
+        per_direction *= w
         c = channels[need]
         tight = per_direction[self._dir1[c]]
         if self._has_self:
@@ -399,7 +554,7 @@ class CollisionChecker:
         q_a = self.robot.check_q(q_a, name="q_a")
         q_b = self.robot.check_q(q_b, name="q_b")
         self._queries = 0
-        self._begin(q_a, q_b)
+        self._cached = 0
         cert = certify(
             self.provider,
             q_a,
@@ -410,8 +565,9 @@ class CollisionChecker:
             record=record,
         )
         queries = self._queries
+        computed = queries - self._cached
         if cert.certified:
-            return CollisionResult(True, cert.evaluations, queries, None, "collision-free", cert)
+            return CollisionResult(True, cert.evaluations, queries, None, "collision-free", cert, computed)
         w = cert.witness
         if cert.outcome is Outcome.CAP:
             reason = "evaluation cap reached"
@@ -422,7 +578,7 @@ class CollisionChecker:
         else:
             reason = "grazing within tolerance"
         witness = CollisionWitness(w.s, w.q, self.pair_names[w.channel], w.clearance)
-        return CollisionResult(False, cert.evaluations, queries, witness, reason, cert)
+        return CollisionResult(False, cert.evaluations, queries, witness, reason, cert, computed)
 
     def check_path(self, waypoints: Any) -> list[CollisionResult]:
         """Check each segment of a path; stops after the first that is not free."""

@@ -257,7 +257,7 @@ def tent_integral(d_a: np.ndarray, d_b: np.ndarray, slope: np.ndarray) -> np.nda
     the shift only avoids dividing by zero).
     """
     t = slope + 1e-12
-    h = np.clip(d_b - d_a, -t, t)
+    h = np.minimum(np.maximum(d_b - d_a, -t), t)  # np.clip, without its overhead
     return 0.5 * (d_a + d_b) + (t * t - h * h) / (4.0 * t)
 
 
@@ -377,6 +377,20 @@ class MotionBounds:
         """``(G, n)`` bounds on ``∫ R_j ds``: ``min(r_j, tent(D_a, D_b, T_j))``."""
         slope = self.slope_matrix @ steps  # (G, n)
         radius = np.minimum(self.r_independent, tent_integral(D_a, D_b, slope))
+        if self._prismatic.any():
+            radius[:, self._prismatic] = 1.0
+        return radius
+
+    def segment_radii_scaled(
+        self, D_a: np.ndarray, D_b: np.ndarray, slope: np.ndarray, share: float
+    ) -> np.ndarray:
+        """:meth:`segment_radii` on a piece of share ``share`` of a segment whose slopes are ``slope``.
+
+        ``slope = slope_matrix @ |Δq|`` of the whole segment; a piece of it moves each
+        joint by ``share · |Δq_j|``, so its slopes are ``share · slope`` (``T`` is linear
+        in the steps).
+        """
+        radius = np.minimum(self.r_independent, tent_integral(D_a, D_b, slope * share))
         if self._prismatic.any():
             radius[:, self._prismatic] = 1.0
         return radius
