@@ -15,9 +15,11 @@ steps, refined near the minimum) on cases built to be hard:
   (``tests/data/adversarial_*.yaml``), self-collision, in both directions and repeated
   on the same checker object (no stale state).
 
-One real defect is pinned by an ``xfail(strict=True)`` test: coal's GJK, as the collision
-checker configures it, can return a distance far above the true one near contact (see
-``test_gjk_distance_is_a_lower_bound_near_contact``).
+Two real defects are pinned by ``xfail(strict=True)`` tests (remove the mark with the fix):
+coal's GJK, as the collision checker configures it, can return a distance far above the
+true one near contact (``test_gjk_distance_is_a_lower_bound_near_contact``), and the
+collision check accepts configurations outside the joint limits that its prismatic-joint
+bounds assume (``test_configurations_outside_prismatic_limits_are_rejected_or_not_certified``).
 """
 
 from __future__ import annotations
@@ -32,6 +34,7 @@ import pytest
 import dvc_pin
 from dvc_pin.camera import PinholeCamera
 from dvc_pin.collision import CollisionChecker
+from dvc_pin.errors import ConfigurationError
 from dvc_pin.scene import Obstacle, Scene
 from dvc_pin.visibility import VisibilityChecker
 
@@ -472,3 +475,33 @@ def test_gjk_distance_is_a_lower_bound_near_contact(irb6600):
         if result.collision_free:
             certified.append((trial, depth, chk.distances(q).min()))
     assert not certified, f"motions in collision certified free: {certified[:5]}"
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="CollisionChecker.check validates q_a, q_b without within_limits=True, but "
+    "collision_bounds.hop_lengths bounds a prismatic joint's hop over [lower, upper] only: "
+    "with the Panda's fingers at 2 m (limit 0.04 m) the finger's travel (1.04 m for a 0.5 rad "
+    "turn of joint 1) exceeds its bound (0.54 m) and a motion through an obstacle is certified",
+)
+def test_configurations_outside_prismatic_limits_are_rejected_or_not_certified(panda):
+    """Fingers far beyond their limits, joint 1 turning 0.5 rad, a 2 cm ball where the left
+    finger is half-way (it overlaps the ball by 2.75 cm there): the check must raise a
+    ConfigurationError or answer not free; it certifies the motion after 16 tests."""
+    q_a = np.array([0.0, -0.3, 0.0, -2.0, 0.0, 1.8, 0.8, 2.0, 2.0])
+    q_b = q_a.copy()
+    q_b[0] = 0.5
+    gm = panda.collision_model
+    data, gd = panda.model.createData(), pin.GeometryData(gm)
+    pin.forwardKinematics(panda.model, data, 0.5 * (q_a + q_b))
+    pin.updateGeometryPlacements(panda.model, data, gm, gd)
+    finger = [g.name for g in gm.geometryObjects].index("panda_leftfinger_0")
+    ball = Obstacle("ball", "sphere", {"radius": 0.02}, pin.SE3(np.eye(3), gd.oMg[finger].translation.copy()),
+                    coal.Sphere(0.02))
+    chk = CollisionChecker(panda, Scene("probe", None, panda, (ball,)))
+    assert chk.clearance(0.5 * (q_a + q_b))[0] < -0.02  # in collision half-way
+    try:
+        result = chk.check(q_a, q_b)
+    except ConfigurationError:
+        return
+    assert not result.collision_free
