@@ -304,7 +304,7 @@ def certify(
             d_mid, p_mid = evaluate(q_mid, chans)
         samples += 1
         d_mid = asarray(d_mid, dtype=float)
-        lowest = float(d_mid.min())
+        lowest = min(d_mid.tolist())
         if lowest < min_clearance:
             min_clearance = lowest
         if lowest <= fail_level:

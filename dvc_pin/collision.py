@@ -306,12 +306,15 @@ class CollisionChecker:
             flat = np.zeros((len(directions), G * n))
             for i, g in enumerate(b.dir_geom):
                 flat[i, g * n:(g + 1) * n] = b.dir_mask[i]
-            self._flat_mask = flat
+            # (G n, pairs): column c is the mask of pair c's first (second) direction
+            self._flat_mask1 = np.ascontiguousarray(flat[self._dir1].T)
+            self._flat_mask2 = np.ascontiguousarray(flat[self._dir2].T)
             self._flat_joint = np.tile(np.arange(n), G)
             self._any_prismatic = bool(b._prismatic.any())
         self._queries = 0
         self._cached = 0
         self._all_channels = np.arange(self.n_channels)
+        self._nan_distances = np.full(self.n_channels, np.nan)
         self._idx_q = self.bounds.idx_q if self.bounds is not None else np.arange(model.nq)
         # Segment ends seen recently: q's bytes -> [distances of every pair, radii D or
         # None]. A roadmap vertex ends ~2k edges; the geometry never changes, so a
@@ -341,8 +344,12 @@ class CollisionChecker:
             self._root_ell = ell
             if self.bound == "tight":
                 self._root_slope = self.bounds.slope_matrix @ steps
-                self._root_flat = self._flat_mask * steps[self._flat_joint]
+                tiled = steps[:, None][self._flat_joint]
+                self._root_flat1 = self._flat_mask1 * tiled  # (G n, pairs)
+                if self._has_self:
+                    self._root_flat2 = self._flat_mask2 * tiled
                 self._slopes: dict[float, tuple] = {}  # per piece share w: T w + 1e-12, ...
+                self._lines = None  # the envelope's two lines, set with the end radii
 
     # --------------------------------------------------------------- provider
     def channel_name(self, channel: int) -> str:
@@ -387,7 +394,7 @@ class CollisionChecker:
         if full:
             sample = _Sample(q, d, s, exact_s)
         else:
-            distances = np.full(n_all, np.nan)
+            distances = self._nan_distances.copy()
             distances[channels] = d
             sample = _Sample(q, distances, s, exact_s)
         return d, sample
@@ -430,6 +437,22 @@ class CollisionChecker:
         s = min(max(s, 0.0), 1.0)
         E = np.minimum(D_0 + slope * (s + 1e-9), D_1 + slope * (1.0 + 1e-9 - s))
         E += 1e-10
+        return E
+
+    def _envelope_at(self, s: float) -> np.ndarray:
+        """:meth:`_radii_at` for a sample the engine placed at ``s`` in [0, 1] (fewer operations).
+
+        ``min(A + T s, B − T s)`` with ``A = D(0) + T·1e-9 + 1e-10`` and
+        ``B = D(1) + T (1 + 1e-9) + 1e-10``: the same two lines.
+        """
+        lines = self._lines
+        if lines is None:
+            D_0, D_1, slope = self._root_envelope()
+            lines = self._lines = (D_0 + slope * 1e-9 + 1e-10, D_1 + slope * (1.0 + 1e-9) + 1e-10, slope)
+        A, B, slope = lines
+        Ts = slope * s
+        E = A + Ts
+        np.minimum(E, B - Ts, out=E)
         return E
 
     def travel_bound(self, q_a, payload_a, q_b, payload_b, channels: np.ndarray) -> np.ndarray:
@@ -503,10 +526,10 @@ class CollisionChecker:
         """
         E_a = pa.envelope
         if E_a is None:
-            E_a = pa.envelope = self._radii_at(pa.s)
+            E_a = pa.envelope = self._envelope_at(pa.s)
         E_b = pb.envelope
         if E_b is None:
-            E_b = pb.envelope = self._radii_at(pb.s)
+            E_b = pb.envelope = self._envelope_at(pb.s)
         slopes = self._slopes.get(w)
         if slopes is None:
             t = self._root_slope * w
@@ -525,13 +548,12 @@ class CollisionChecker:
         np.minimum(radius, self.bounds.r_independent, out=radius)
         if self._any_prismatic:
             radius[:, self.bounds._prismatic] = 1.0
-        per_direction = self._root_flat @ radius.ravel()
-        per_direction *= w
-        c = channels[need]
-        tight = per_direction[self._dir1[c]]
+        radius = radius.ravel()
+        tight = (radius @ self._root_flat1)[channels]
         if self._has_self:
-            tight = np.minimum(tight, per_direction[self._dir2[c]])
-        ell[need] = np.minimum(ell[need], tight)
+            np.minimum(tight, (radius @ self._root_flat2)[channels], out=tight)
+        tight *= w
+        np.minimum(ell, tight, out=ell, where=need)
         return ell
 
     def _upper_radii(self, sample: _Sample) -> np.ndarray:
