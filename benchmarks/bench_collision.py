@@ -8,7 +8,9 @@ configurations (seeded):
 - ``ur5``: the UR5 of ``scenes/ur5_boxes.yaml`` among three boxes, endpoints uniform
   over the whole joint range, self-collision on.
 
-For each segment: the certified check (``bound="tight"``, ``"exact"``, ``"independent"``) and a
+Random segments rarely share ends, so the checker's memory of segment ends (a roadmap
+vertex ends many edges) saves little here; ``benchmarks/bench_roadmap.py`` measures it
+on a roadmap. For each segment: the certified check (``bound="tight"``, ``"exact"``, ``"independent"``) and a
 discrete check at 0.01 rad resolution (``ceil(max|Δq| / 0.01)`` steps, coal's exact
 collision test at each, stopping at the first hit), timed in the same run. A
 collision the certified check finds (at a witness configuration that really collides)
@@ -92,17 +94,25 @@ def run(name, checkers, segments):
         f"{sum(free)} certified free, {sum(real)} with a confirmed collision, "
         f"{n - sum(free) - sum(real)} other (grazing / cap)"
     )
-    print(f"{'check':<26}{'ms/segment':>12}{'Eq.(1) tests':>14}{'dist. queries':>15}{'configs':>10}")
+    print(
+        f"{'check':<26}{'ms/segment':>12}{'Eq.(1) tests':>14}{'dist. queries':>15}"
+        f"{'computed':>10}{'configs':>10}"
+    )
     for kind, (elapsed, results) in rows.items():
         print(
             f"{'certified, ' + kind:<26}{1e3 * elapsed / n:>12.3f}"
             f"{np.mean([r.evaluations for r in results]):>14.1f}"
             f"{np.mean([r.distance_queries for r in results]):>15.1f}"
+            f"{np.mean([r.distances_computed for r in results]):>10.1f}"
             f"{np.mean([r.certificate.samples for r in results]):>10.1f}"
         )
     print(
         f"{'discrete, 0.01 rad':<26}{1e3 * t_discrete / n:>12.3f}{'-':>14}"
-        f"{'(collision tests)':>15}{np.mean([c for _, c in discrete]):>10.1f}"
+        f"{'(collision tests)':>15}{'':>10}{np.mean([c for _, c in discrete]):>10.1f}"
+    )
+    print(
+        "(dist. queries: pair distances each check used; computed: those coal computed, the "
+        "rest remembered segment ends)"
     )
     for kind, (elapsed, _) in rows.items():
         print(f"time ratio discrete / certified ({kind}): {t_discrete / elapsed:.2f}")

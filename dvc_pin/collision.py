@@ -421,7 +421,20 @@ class CollisionChecker:
         if self._root is None:
             b = self.bounds
             slope = b.slope_matrix @ self._root_steps
-            self._root = (self._radii_of_q(self._root_a), self._radii_of_q(self._root_b), slope)
+            ends = (self._root_a, self._root_b)
+            entries = [self._ends.get(q.tobytes()) for q in ends]
+            if any(e is None or e[1] is None for e in entries):
+                H = []  # both ends' radii in one batch
+                for q in ends:
+                    pin.forwardKinematics(self.model, self.data, q)
+                    H.append([M.homogeneous for M in self.data.oMi])
+                radii = b.radii_of(np.array(H))
+                for e, D in zip(entries, radii, strict=True):
+                    if e is not None:
+                        e[1] = D
+            else:
+                radii = [e[1] for e in entries]
+            self._root = (radii[0], radii[1], slope)
         return self._root
 
     def _radii_at(self, s: float) -> np.ndarray:
