@@ -285,6 +285,37 @@ def test_random_checks_agree_with_the_refined_oracle_both_ways(name, derivative_
     assert counts[True] >= 5 and counts[False] >= 5
 
 
+def test_visibility_on_a_scene_robot_with_an_offset_base_and_hand_eye_camera():
+    """The IRB6600 scene's base is placed off the origin and its camera frame has a rotated,
+    offset hand-eye transform: targets (world frame) near axes and in view; bound >= arc
+    length, and a visible answer (either direction, with the derivative test or not) only
+    when the refined oracle agrees."""
+    scene = dvc_pin.load_scene(DATA / "adversarial_irb6600_offset_base.yaml")
+    robot = scene.robot
+    assert not scene.base_placement.isIdentity() and scene.camera_frame == "camera"
+    checks = [VisibilityChecker(robot, DEPTH_CAMERA, frame="camera", derivative_test=dt,
+                                max_evaluations=20_000) for dt in (False, True)]
+    rng = np.random.default_rng(700)
+    x0, x1, y0, y1 = DEPTH_CAMERA.image_bounds
+    visible = 0
+    for trial in range(40):
+        chk = checks[trial % 2]
+        q_a, q_b = _segment(robot, rng)
+        if trial % 4 == 3:
+            target = _near_axis_target(robot, chk, q_a, rng)
+        else:
+            pose = robot.fk(q_a + rng.uniform() * (q_b - q_a), "camera")
+            ray = DEPTH_CAMERA.ray(rng.uniform(x0, x1), rng.uniform(y0, y1))
+            target = pose.act(ray * rng.uniform(0.4, 2.6))
+        length = _arc_length(chk, q_a, q_b, target)
+        assert length <= chk.motion_bound(q_a, q_b, target) * (1 + 1e-9) + 1e-13
+        forward, backward = chk.check(q_a, q_b, target), chk.check(q_b, q_a, target)
+        if forward.visible or backward.visible:
+            assert _dense_min_clearance(chk, q_a, q_b, target) > 0.0, (trial, q_a, q_b, target)
+            visible += 1
+    assert visible >= 3
+
+
 # ----------------------------------------------------------------------- collision
 def _oracle_geometry_data(checker: CollisionChecker) -> pin.GeometryData:
     """Distances for the oracle: the checker's geometry with coal's default request (GJK
