@@ -171,7 +171,10 @@ class CollisionChecker:
         convex_hulls: replace robot meshes by their convex hulls (see module docs).
         try_tight: the segment bound is tried only for pairs whose config-independent
             ℓ fails Eq. (1) by less than this factor (``room > try_tight · ℓ``); the
-            others are split at once. A speed knob: every value is sound (0: always try).
+            others are split at once. A speed knob: every value is sound. The default 0
+            tries it for every pair the cheap bound fails, so ``"tight"`` tests the
+            smaller of the two bounds everywhere (computed lazily: the segment bound only
+            where the config-independent one does not already pass).
     """
 
     def __init__(
@@ -186,7 +189,7 @@ class CollisionChecker:
         tolerance: float = 1e-6,
         max_evaluations: int = 200_000,
         convex_hulls: bool = True,
-        try_tight: float = 0.3,
+        try_tight: float = 0.0,
     ):
         if bound not in _BOUNDS:
             raise BadParameterError(f"bound must be one of {_BOUNDS}, got {bound!r}")
@@ -375,9 +378,8 @@ class CollisionChecker:
         else:
             model, data, gm, gd = self.model, self.data, self.geometry_model, self.geometry_data
             pin.updateGeometryPlacements(model, data, gm, gd, q)  # forward kinematics too
-            compute = pin.computeDistance
-            d = np.array([compute(gm, gd, c).min_distance for c in channels.tolist()])
-            d -= _GJK_GAP
+            compute, gap = pin.computeDistance, _GJK_GAP
+            d = np.array([compute(gm, gd, c).min_distance - gap for c in channels.tolist()])
             if full:
                 ends = self._ends
                 if len(ends) >= _CACHE_SIZE:
@@ -471,9 +473,9 @@ class CollisionChecker:
     def travel_bound(self, q_a, payload_a, q_b, payload_b, channels: np.ndarray) -> np.ndarray:
         """ℓ of each of ``channels`` on ``[q_a, q_b]`` (see :mod:`dvc_pin.collision_bounds`).
 
-        The config-independent bound comes first. For the pairs it does not clear but
-        nearly does (``room > try_tight · ℓ``), the segment bound replaces it when
-        smaller: with ``bound="exact"`` from the radii ``D`` computed at both ends of
+        The config-independent bound comes first. For the pairs it does not clear (and,
+        with ``try_tight > 0``, nearly does: ``room > try_tight · ℓ``), the segment bound
+        replaces it when smaller: with ``bound="exact"`` from the radii ``D`` computed at both ends of
         this piece; with ``bound="tight"`` from ``D`` computed at the two ends of the
         whole checked segment only and carried inside by their Lipschitz envelope
         (:meth:`_radii_at`) — two radii computations per check instead of one per
@@ -495,7 +497,10 @@ class CollisionChecker:
             room = payload_a.distances[channels] + payload_b.distances[channels]
             if self.padding:
                 room -= 2.0 * self.padding
-            need = (ell >= room) & (room > self.try_tight * ell)
+            if self.try_tight:
+                need = (ell >= room) & (room > self.try_tight * ell)
+            else:  # every pair the cheap bound fails (the smaller of both is tested)
+                need = ell >= room
             if not np.count_nonzero(need):
                 return ell
             if self.bound == "tight":
