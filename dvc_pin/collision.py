@@ -24,8 +24,9 @@ Modelling choices:
   a hull is fast, and its vertices give the bound's support points. Pass
   ``convex_hulls=False`` to keep the BVH meshes (slower, and a mesh is a surface).
 - ``padding`` [m] is a clearance the motion must keep (the engine's threshold).
-- Clearances are coal's distances with GJK run to an absolute duality gap of 1e-9 m,
-  minus that gap: a lower bound on the true distance, as Eq. (1) needs. GJK is not
+- Clearances are coal's distances ``d`` with GJK run to an absolute duality-gap
+  tolerance of 1e-9, reported as ``d - 1e-9 / d``: a lower bound on the true distance,
+  as Eq. (1) needs (the derivation is beside ``_GJK_GAP``; ``d - 1e-9`` is not one). GJK is not
   warm-started from a pair's previous query, so a distance depends on the
   configuration only (not on the order of the checks).
 - The all-pair distances at a segment's ends (and the radii ``D`` there, when the bound
@@ -36,11 +37,16 @@ Modelling choices:
 Choosing a bound (``benchmarks/bench_collision.py``, 500 IRB6600 segments near the bin
 and 200 whole-range UR5 segments with self-collision, on a shared 2-core machine):
 ``"exact"`` needs the fewest Eq. (1) tests (98 / 229 per segment), ``"tight"`` (the
-default: the smaller of the config-independent and the segment bound) a few more
-(106 / 277), ``"independent"`` the most (155 / 319) — but in Python each segment-bound
-evaluation costs about as much as the samples it saves, so ``"independent"`` is the
-fastest in wall time (0.37 / 0.90 ms per segment against 0.68 / 1.58 for ``"tight"`` and
-0.88 / 2.83 ms for a discrete check at 0.01 rad). All three are sound.
+default: the smaller of the config-independent and the segment bound, the latter
+computed only for the pairs the former does not clear) a few more (106 / 277),
+``"independent"`` the most (155 / 319). In wall time ``"independent"`` is still the
+fastest on such unrelated segments (0.30 / 0.72 ms per segment against 0.53 / 1.14 for
+``"tight"``, 0.74 / 1.46 for ``"exact"`` and 0.89 / 2.78 ms for a discrete check at
+0.01 rad): the segment bound needs the radii at the segment's ends and a few array
+operations per piece. On a roadmap, whose vertices end many edges, the ends' distances
+and radii are remembered: the eager 1000-vertex, 100-neighbour build in the bin scene
+takes about 12 s on 2 cores with ``"tight"`` (0.41 ms per edge on one core) and 9.5 s
+with ``"independent"``. All three are sound.
 """
 
 from __future__ import annotations
@@ -63,7 +69,15 @@ from dvc_pin.robot import Robot
 __all__ = ["CollisionChecker", "CollisionResult", "CollisionWitness"]
 
 _BOUNDS = ("tight", "exact", "independent")
-_GJK_GAP = 1e-9  # [m] accuracy asked of coal's GJK, subtracted from every distance
+_GJK_GAP = 1e-9  # [m²] coal's absolute duality-gap tolerance for GJK (see below)
+# Why d - gap/d is a lower bound. GJK with the absolute duality-gap criterion stops when
+# x·(x - w) <= gap (coal tests 2x·(x - w) <= gap, which is stronger), x its closest point of
+# the Minkowski difference and w the support point in direction -x. The support point
+# gives the lower bound d* >= x·w/|x|, so d* >= |x| - gap/|x|: the returned distance can
+# exceed the true one by gap/|x| (2e-5 m near contact), not by `gap`. With d = |x| - r
+# (r >= 0, the swept-sphere radii of capsules and spheres), d* >= d - gap/|x| >= d - gap/d.
+# Below sqrt(gap) nothing is proven: the clearance is then reported <= 0 (not free).
+_SQRT_GJK_GAP = float(np.sqrt(_GJK_GAP))
 _CACHE_SIZE = 4096  # segment ends whose all-pair distances (and radii) are remembered
 
 
@@ -379,7 +393,8 @@ class CollisionChecker:
             model, data, gm, gd = self.model, self.data, self.geometry_model, self.geometry_data
             pin.updateGeometryPlacements(model, data, gm, gd, q)  # forward kinematics too
             compute, gap = pin.computeDistance, _GJK_GAP
-            d = np.array([compute(gm, gd, c).min_distance - gap for c in channels.tolist()])
+            raw = np.array([compute(gm, gd, c).min_distance for c in channels.tolist()])
+            d = raw - gap / np.maximum(raw, _SQRT_GJK_GAP)  # see _GJK_GAP: a lower bound
             if full:
                 ends = self._ends
                 if len(ends) >= _CACHE_SIZE:
@@ -589,10 +604,12 @@ class CollisionChecker:
         """Certify that the straight motion from ``q_a`` to ``q_b`` touches nothing.
 
         Raises:
-            ConfigurationError: a configuration of the wrong shape or not finite.
+            ConfigurationError: a configuration of the wrong shape, not finite, or outside
+                the joint limits.
         """
-        q_a = self.robot.check_q(q_a, name="q_a")
-        q_b = self.robot.check_q(q_b, name="q_b")
+        # Within the limits: the prismatic hops of the bounds are bounded over [lower, upper].
+        q_a = self.robot.check_q(q_a, within_limits=True, name="q_a")
+        q_b = self.robot.check_q(q_b, within_limits=True, name="q_b")
         self._queries = 0
         self._cached = 0
         cert = certify(
