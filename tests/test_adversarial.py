@@ -15,11 +15,12 @@ steps, refined near the minimum) on cases built to be hard:
   (``tests/data/adversarial_*.yaml``), self-collision, in both directions and repeated
   on the same checker object (no stale state).
 
-Two real defects are pinned by ``xfail(strict=True)`` tests (remove the mark with the fix):
-coal's GJK, as the collision checker configures it, can return a distance far above the
-true one near contact (``test_gjk_distance_is_a_lower_bound_near_contact``), and the
-collision check accepts configurations outside the joint limits that its prismatic-joint
-bounds assume (``test_configurations_outside_prismatic_limits_are_rejected_or_not_certified``).
+Two real defects this audit found are fixed and kept as regression tests: coal's GJK,
+as the collision checker configured it, could return a distance 2e-5 m above the true
+one near contact (``test_gjk_distance_is_a_lower_bound_near_contact``; the checker now
+reports ``d - 1e-9/d``), and the collision check accepted configurations outside the
+joint limits that its prismatic-joint bounds assume
+(``test_configurations_outside_prismatic_limits_are_rejected_or_not_certified``).
 """
 
 from __future__ import annotations
@@ -429,7 +430,7 @@ def test_collision_checks_both_ways_and_repeated_agree_with_the_oracle(
 ):
     """Certified free (forward, backward, repeated, one checker object for all) only when
     the 2001-step oracle keeps every pair above the padding. The oracle's own GJK and
-    the checker's can differ by ~2e-5 m near contact (the xfail test below), hence the
+    the checker's can differ by ~2e-5 m near contact (see the GJK test below), hence the
     3e-5 m slack; no case here comes that close."""
     scene = dvc_pin.load_scene(DATA / scene_file)
     robot = scene.robot
@@ -479,14 +480,6 @@ def _cube_under_cylinder(robot, q, depth):
                     coal.Box(size, size, size))
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="collision.py asks coal's GJK for GJKConvergenceCriterion.DualityGap with an "
-    "absolute tolerance of 1e-9 and subtracts 1e-9 m; that criterion bounds the gap of the "
-    "*squared* distance (|x_k|^2 - |x*|^2 <= 1e-9), so near contact the returned distance can "
-    "exceed the true one by up to sqrt(1e-9) = 3.2e-5 m: a penetrating pose reads as ~1e-5 m "
-    "clear and a motion in collision is certified free",
-)
 def test_gjk_distance_is_a_lower_bound_near_contact(irb6600):
     """The cylinder of link_6 dips 2..20 µm into a cube along a 1e-7 rad motion of joint 1
     (a vertical axis: heights do not change, the cube is 2 cm wide): in collision all along,
@@ -508,13 +501,6 @@ def test_gjk_distance_is_a_lower_bound_near_contact(irb6600):
     assert not certified, f"motions in collision certified free: {certified[:5]}"
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="CollisionChecker.check validates q_a, q_b without within_limits=True, but "
-    "collision_bounds.hop_lengths bounds a prismatic joint's hop over [lower, upper] only: "
-    "with the Panda's fingers at 2 m (limit 0.04 m) the finger's travel (1.04 m for a 0.5 rad "
-    "turn of joint 1) exceeds its bound (0.54 m) and a motion through an obstacle is certified",
-)
 def test_configurations_outside_prismatic_limits_are_rejected_or_not_certified(panda):
     """Fingers far beyond their limits, joint 1 turning 0.5 rad, a 2 cm ball where the left
     finger is half-way (it overlaps the ball by 2.75 cm there): the check must raise a
