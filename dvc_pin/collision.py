@@ -77,7 +77,26 @@ _GJK_GAP = 1e-9  # [m²] coal's absolute duality-gap tolerance for GJK (see belo
 # exceed the true one by gap/|x| (2e-5 m near contact), not by `gap`. With d = |x| - r
 # (r >= 0, the swept-sphere radii of capsules and spheres), d* >= d - gap/|x| >= d - gap/d.
 # Below sqrt(gap) nothing is proven: the clearance is then reported <= 0 (not free).
+# Pairs coal solves in closed form (its src/distance/ specialisations, no GJK): their
+# distance is exact to rounding, so only a 1e-9 m rounding margin is subtracted.
 _SQRT_GJK_GAP = float(np.sqrt(_GJK_GAP))
+_CLOSED_FORM = {
+    frozenset(p)
+    for p in (
+        ("Box", "Halfspace"), ("Box", "Sphere"), ("Capsule", "Capsule"), ("Capsule", "Halfspace"),
+        ("Cone", "Halfspace"), ("Convex", "Halfspace"), ("Cylinder", "Halfspace"),
+        ("Ellipsoid", "Halfspace"), ("Halfspace", "Halfspace"), ("Sphere", "Capsule"),
+        ("Sphere", "Cylinder"), ("Sphere", "Halfspace"), ("Sphere", "Sphere"),
+    )
+}
+_ROUNDING = 1e-9  # [m] subtracted from a closed-form distance
+
+
+def _shape_kind(geometry) -> str:
+    """The coal shape family of a geometry (``"Convex"`` for every convex polytope)."""
+    if isinstance(geometry, coal.ConvexBase):
+        return "Convex"
+    return type(geometry).__name__
 _CACHE_SIZE = 4096  # segment ends whose all-pair distances (and radii) are remembered
 
 
@@ -282,6 +301,13 @@ class CollisionChecker:
                 warnings.simplefilter("ignore", DeprecationWarning)
                 request.enable_cached_gjk_guess = False
         self.pairs = tuple(pairs)
+        geometries = [g.geometry for g in gm.geometryObjects]
+        closed = np.array(
+            [frozenset((_shape_kind(geometries[a]), _shape_kind(geometries[b]))) in _CLOSED_FORM
+             for a, b in pairs], dtype=bool,
+        ).reshape(-1)
+        self._gjk_gap = np.where(closed, 0.0, _GJK_GAP)  # per pair: what GJK may overstate, × d
+        self._rounding = np.where(closed, _ROUNDING, 0.0)
         self.pair_names = tuple((names[a], names[b]) for a, b in pairs)
         self.n_channels = len(pairs)
         self._n_robot = n_robot
@@ -392,9 +418,10 @@ class CollisionChecker:
         else:
             model, data, gm, gd = self.model, self.data, self.geometry_model, self.geometry_data
             pin.updateGeometryPlacements(model, data, gm, gd, q)  # forward kinematics too
-            compute, gap = pin.computeDistance, _GJK_GAP
+            compute = pin.computeDistance
             raw = np.array([compute(gm, gd, c).min_distance for c in channels.tolist()])
-            d = raw - gap / np.maximum(raw, _SQRT_GJK_GAP)  # see _GJK_GAP: a lower bound
+            # see _GJK_GAP: a lower bound (gap / d for GJK pairs, rounding for closed forms)
+            d = raw - (self._gjk_gap[channels] / np.maximum(raw, _SQRT_GJK_GAP) + self._rounding[channels])
             if full:
                 ends = self._ends
                 if len(ends) >= _CACHE_SIZE:
