@@ -26,7 +26,10 @@ Modelling choices:
 - ``padding`` [m] is a clearance the motion must keep (the engine's threshold).
 - Clearances are coal's distances ``d`` with GJK run to an absolute duality-gap
   tolerance of 1e-9, reported as ``d - 1e-9 / d``: a lower bound on the true distance,
-  as Eq. (1) needs (the derivation is beside ``_GJK_GAP``; ``d - 1e-9`` is not one). GJK is not
+  as Eq. (1) needs (the derivation is beside ``_GJK_GAP``; ``d - 1e-9`` is not one).
+  Pairs coal solves in closed form (``_CLOSED_FORM``: a sphere with a box, capsule,
+  cylinder or sphere, a capsule with a capsule, anything with a half-space) are exact
+  to rounding and reported as ``d - 1e-9``. GJK is not
   warm-started from a pair's previous query, so a distance depends on the
   configuration only (not on the order of the checks).
 - The all-pair distances at a segment's ends (and the radii ``D`` there, when the bound
