@@ -311,6 +311,7 @@ class CollisionChecker:
         ).reshape(-1)
         self._gjk_gap = np.where(closed, 0.0, _GJK_GAP)  # per pair: what GJK may overstate, × d
         self._rounding = np.where(closed, _ROUNDING, 0.0)
+        self._gjk_gap_list, self._rounding_list = self._gjk_gap.tolist(), self._rounding.tolist()
         self.pair_names = tuple((names[a], names[b]) for a, b in pairs)
         self.n_channels = len(pairs)
         self._n_robot = n_robot
@@ -421,10 +422,13 @@ class CollisionChecker:
         else:
             model, data, gm, gd = self.model, self.data, self.geometry_model, self.geometry_data
             pin.updateGeometryPlacements(model, data, gm, gd, q)  # forward kinematics too
-            compute = pin.computeDistance
-            raw = np.array([compute(gm, gd, c).min_distance for c in channels.tolist()])
+            compute, floor = pin.computeDistance, _SQRT_GJK_GAP
+            gaps, margins = self._gjk_gap_list, self._rounding_list
             # see _GJK_GAP: a lower bound (gap / d for GJK pairs, rounding for closed forms)
-            d = raw - (self._gjk_gap[channels] / np.maximum(raw, _SQRT_GJK_GAP) + self._rounding[channels])
+            d = np.array([
+                (r := compute(gm, gd, c).min_distance) - (gaps[c] / (r if r > floor else floor) + margins[c])
+                for c in channels.tolist()
+            ])
             if full:
                 ends = self._ends
                 if len(ends) >= _CACHE_SIZE:
