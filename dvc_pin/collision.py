@@ -39,16 +39,16 @@ Modelling choices:
 
 Choosing a bound (``benchmarks/bench_collision.py``, 500 IRB6600 segments near the bin
 and 200 whole-range UR5 segments with self-collision, on a shared 2-core machine):
-``"exact"`` needs the fewest Eq. (1) tests (98 / 229 per segment), ``"tight"`` (the
+``"exact"`` needs the fewest Eq. (1) tests (98 / 228 per segment), ``"tight"`` (the
 default: the smaller of the config-independent and the segment bound, the latter
-computed only for the pairs the former does not clear) a few more (106 / 277),
-``"independent"`` the most (155 / 319). In wall time ``"independent"`` is still the
-fastest on such unrelated segments (0.30 / 0.72 ms per segment against 0.53 / 1.14 for
-``"tight"``, 0.74 / 1.46 for ``"exact"`` and 0.89 / 2.78 ms for a discrete check at
+computed only for the pairs the former does not clear) a few more (106 / 276),
+``"independent"`` the most (155 / 318). In wall time ``"independent"`` is still the
+fastest on such unrelated segments (0.32 / 0.75 ms per segment against 0.54 / 1.16 for
+``"tight"``, 0.75 / 1.45 for ``"exact"`` and 0.89 / 2.79 ms for a discrete check at
 0.01 rad): the segment bound needs the radii at the segment's ends and a few array
 operations per piece. On a roadmap, whose vertices end many edges, the ends' distances
 and radii are remembered: the eager 1000-vertex, 100-neighbour build in the bin scene
-takes about 12 s on 2 cores with ``"tight"`` (0.41 ms per edge on one core) and 9.5 s
+takes 12-13 s on 2 cores with ``"tight"`` (0.42 ms per edge on one core) and 9.5 s
 with ``"independent"``. All three are sound.
 """
 
