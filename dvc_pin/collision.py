@@ -290,9 +290,9 @@ class CollisionChecker:
             gm.addCollisionPair(pin.CollisionPair(a, b))
         self.geometry_data = pin.GeometryData(gm)
         for request in self.geometry_data.distanceRequests:
-            # GJK stops when its duality gap (upper minus lower bound on the distance)
-            # is below _GJK_GAP metres, so the distance it returns exceeds the true one
-            # by at most that much; evaluate() subtracts it.
+            # GJK stops when its duality gap x·(x - w) is below _GJK_GAP, so the distance d
+            # it returns exceeds the true one by at most _GJK_GAP / d; evaluate() subtracts
+            # that (the derivation is beside _GJK_GAP).
             request.gjk_convergence_criterion = coal.GJKConvergenceCriterion.DualityGap
             request.gjk_convergence_criterion_type = coal.GJKConvergenceCriterionType.Absolute
             request.gjk_tolerance = _GJK_GAP
