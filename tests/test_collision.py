@@ -8,6 +8,7 @@ import coal
 import numpy as np
 import pinocchio as pin
 import pytest
+from _geometry import random_segments, surface_points
 
 from dvc_pin import (
     BadParameterError,
@@ -20,48 +21,6 @@ from dvc_pin.collision_bounds import hop_lengths, path_joints, support_points, t
 
 
 # ---------------------------------------------------------------- helpers
-def _fibonacci_sphere(n: int) -> np.ndarray:
-    i = np.arange(n) + 0.5
-    phi = np.arccos(1 - 2 * i / n)
-    theta = np.pi * (1 + 5**0.5) * i
-    return np.c_[np.cos(theta) * np.sin(phi), np.sin(theta) * np.sin(phi), np.cos(phi)]
-
-
-def _surface_points(geometry, placement: pin.SE3) -> np.ndarray:
-    """Points on the real geometry (box vertices, cylinder rims, capsule caps, hull vertices)."""
-    if isinstance(geometry, coal.Box):
-        h = np.asarray(geometry.halfSide)
-        local = np.array([[a, b, c] for a in (-1, 1) for b in (-1, 1) for c in (-1, 1)]) * h
-    elif isinstance(geometry, coal.Cylinder):
-        t = np.linspace(0, 2 * np.pi, 24, endpoint=False)
-        ring = np.c_[geometry.radius * np.cos(t), geometry.radius * np.sin(t)]
-        h = geometry.halfLength
-        local = np.r_[np.c_[ring, np.full(24, -h)], np.c_[ring, np.full(24, h)]]
-    elif isinstance(geometry, coal.Capsule):
-        cap = geometry.radius * _fibonacci_sphere(40)
-        local = np.r_[cap + [0, 0, geometry.halfLength], cap - [0, 0, geometry.halfLength]]
-    elif isinstance(geometry, coal.Sphere):
-        local = geometry.radius * _fibonacci_sphere(40)
-    elif isinstance(geometry, coal.ConvexBase):
-        local = np.array(geometry.points())
-    else:
-        raise TypeError(type(geometry))
-    return local @ placement.rotation.T + placement.translation
-
-
-def _segments(robot, rng, n):
-    """Half over the whole joint range, half short ones."""
-    out = []
-    for i in range(n):
-        q_a = robot.random_configuration(rng)
-        if i % 2:
-            q_b = robot.random_configuration(rng)
-        else:
-            q_b = np.clip(q_a + rng.normal(0, 0.25, robot.nq), robot.lower, robot.upper)
-        out.append((q_a, q_b))
-    return out
-
-
 def _far_obstacle_scene(robot):
     """A duck-typed scene with one far sphere, so every moving geometry gets a world channel."""
 
@@ -85,7 +44,7 @@ def test_bounds_exceed_measured_travel(name, n_segments):
     b = checker.bounds
     model, data, gm = checker.model, checker.model.createData(), checker.geometry_model
     n_robot = checker._n_robot
-    points = [_surface_points(g.geometry, g.placement) for g in gm.geometryObjects[:n_robot]]
+    points = [surface_points(g.geometry, g.placement) for g in gm.geometryObjects[:n_robot]]
     joints = [g.parentJoint for g in gm.geometryObjects[:n_robot]]
     # every direction: (points of geometry g, reference joint)
     directions = list(zip(b.dir_geom, [None] * len(b.dir_geom), strict=True))
@@ -100,7 +59,7 @@ def test_bounds_exceed_measured_travel(name, n_segments):
     rng = np.random.default_rng(11)
     worst = 0.0
     steps_s = np.linspace(0, 1, 81)
-    for q_a, q_b in _segments(robot, rng, n_segments):
+    for q_a, q_b in random_segments(robot, rng, n_segments):
         pin.forwardKinematics(model, data, q_a)
         D_a = b.radii(data)
         pin.forwardKinematics(model, data, q_b)
@@ -138,7 +97,7 @@ def test_support_points_enclose_the_geometry():
     cyl = coal.Cylinder(0.1, 0.5)
     points, radius = support_points(cyl, pin.SE3.Identity())
     # the octagon prism encloses the rims: every rim point within the hull's radial extent
-    rim = _surface_points(cyl, pin.SE3.Identity())
+    rim = surface_points(cyl, pin.SE3.Identity())
     assert np.all(np.linalg.norm(rim[:, :2], axis=1) <= np.linalg.norm(points[:, :2], axis=1).min() + 1e-12)
     capsule = coal.Capsule(0.1, 0.5)
     points, radius = support_points(capsule, pin.SE3.Identity())
@@ -451,7 +410,7 @@ def test_tight_envelope_bounds_exceed_measured_travel_on_pieces(name):
     checker = CollisionChecker(robot, _far_obstacle_scene(robot), self_collision=True, try_tight=0.0)
     model, data, gm = checker.model, checker.model.createData(), checker.geometry_model
     n_robot = checker._n_robot
-    points = [_surface_points(g.geometry, g.placement) for g in gm.geometryObjects[:n_robot]]
+    points = [surface_points(g.geometry, g.placement) for g in gm.geometryObjects[:n_robot]]
     joints = [g.parentJoint for g in gm.geometryObjects[:n_robot]]
     channels = np.arange(checker.n_channels)
     rng = np.random.default_rng(21)
@@ -464,7 +423,7 @@ def test_tight_envelope_bounds_exceed_measured_travel_on_pieces(name):
             rel.append(points[g] @ M.rotation.T + M.translation)
         return np.linalg.norm(np.diff(np.array(rel), axis=0), axis=2).sum(0).max()
 
-    for q_a, q_b in _segments(robot, rng, 150):
+    for q_a, q_b in random_segments(robot, rng, 150):
         checker._begin(q_a, q_b)
         depth = int(rng.integers(0, 5))
         k = int(rng.integers(0, 2**depth))

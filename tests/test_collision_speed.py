@@ -12,6 +12,7 @@ import coal
 import numpy as np
 import pinocchio as pin
 import pytest
+from _geometry import random_segments, surface_points
 
 from dvc_pin import CollisionChecker, load_robot, load_scene
 from dvc_pin.certifier import certify
@@ -29,34 +30,6 @@ def _far_obstacle_scene():
     return _Scene()
 
 
-def _box_corners(geometry, placement):
-    if isinstance(geometry, coal.Box):
-        h = np.asarray(geometry.halfSide)
-        local = np.array([[a, b, c] for a in (-1, 1) for b in (-1, 1) for c in (-1, 1)]) * h
-    elif isinstance(geometry, coal.Cylinder):
-        t = np.linspace(0, 2 * np.pi, 16, endpoint=False)
-        ring = np.c_[geometry.radius * np.cos(t), geometry.radius * np.sin(t)]
-        h = geometry.halfLength
-        local = np.r_[np.c_[ring, np.full(16, -h)], np.c_[ring, np.full(16, h)]]
-    elif isinstance(geometry, coal.ConvexBase):
-        local = np.array(geometry.points())
-    else:
-        raise TypeError(type(geometry))
-    return local @ placement.rotation.T + placement.translation
-
-
-def _segments(robot, rng, n):
-    out = []
-    for i in range(n):
-        q_a = robot.random_configuration(rng)
-        if i % 2:
-            q_b = robot.random_configuration(rng)
-        else:
-            q_b = np.clip(q_a + rng.normal(0, 0.25, robot.nq), robot.lower, robot.upper)
-        out.append((q_a, q_b))
-    return out
-
-
 @pytest.mark.parametrize("name", ["irb6600", "ur5"])
 def test_engine_path_bounds_match_the_plain_path_and_exceed_measured_travel(name):
     """On dyadic pieces, ℓ from the parameters (engine path) = ℓ from the configurations, ≥ travel."""
@@ -64,7 +37,7 @@ def test_engine_path_bounds_match_the_plain_path_and_exceed_measured_travel(name
     checker = CollisionChecker(robot, _far_obstacle_scene(), self_collision=True, try_tight=0.0)
     model, data, gm = checker.model, checker.model.createData(), checker.geometry_model
     n_robot = checker._n_robot
-    points = [_box_corners(g.geometry, g.placement) for g in gm.geometryObjects[:n_robot]]
+    points = [surface_points(g.geometry, g.placement) for g in gm.geometryObjects[:n_robot]]
     joints = [g.parentJoint for g in gm.geometryObjects[:n_robot]]
     channels = np.arange(checker.n_channels)
     rng = np.random.default_rng(33)
@@ -74,7 +47,7 @@ def test_engine_path_bounds_match_the_plain_path_and_exceed_measured_travel(name
                for M in (p[ref].actInv(p[joints[g]]) for p in traj)]
         return np.linalg.norm(np.diff(np.array(rel), axis=0), axis=2).sum(0).max()
 
-    for q_a, q_b in _segments(robot, rng, 60):
+    for q_a, q_b in random_segments(robot, rng, 60):
         checker._begin(q_a, q_b)
         depth = int(rng.integers(0, 6))
         k = int(rng.integers(0, 2**depth))

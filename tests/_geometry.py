@@ -1,0 +1,49 @@
+"""Helpers shared by the collision tests: points on geometries, random segments."""
+
+from __future__ import annotations
+
+import coal
+import numpy as np
+import pinocchio as pin
+
+
+def fibonacci_sphere(n: int) -> np.ndarray:
+    i = np.arange(n) + 0.5
+    phi = np.arccos(1 - 2 * i / n)
+    theta = np.pi * (1 + 5**0.5) * i
+    return np.c_[np.cos(theta) * np.sin(phi), np.sin(theta) * np.sin(phi), np.cos(phi)]
+
+
+def surface_points(geometry, placement: pin.SE3) -> np.ndarray:
+    """Points on the real geometry (box vertices, cylinder rims, capsule caps, hull vertices)."""
+    if isinstance(geometry, coal.Box):
+        h = np.asarray(geometry.halfSide)
+        local = np.array([[a, b, c] for a in (-1, 1) for b in (-1, 1) for c in (-1, 1)]) * h
+    elif isinstance(geometry, coal.Cylinder):
+        t = np.linspace(0, 2 * np.pi, 24, endpoint=False)
+        ring = np.c_[geometry.radius * np.cos(t), geometry.radius * np.sin(t)]
+        h = geometry.halfLength
+        local = np.r_[np.c_[ring, np.full(24, -h)], np.c_[ring, np.full(24, h)]]
+    elif isinstance(geometry, coal.Capsule):
+        cap = geometry.radius * fibonacci_sphere(40)
+        local = np.r_[cap + [0, 0, geometry.halfLength], cap - [0, 0, geometry.halfLength]]
+    elif isinstance(geometry, coal.Sphere):
+        local = geometry.radius * fibonacci_sphere(40)
+    elif isinstance(geometry, coal.ConvexBase):
+        local = np.array(geometry.points())
+    else:
+        raise TypeError(type(geometry))
+    return local @ placement.rotation.T + placement.translation
+
+
+def random_segments(robot, rng, n):
+    """Half over the whole joint range, half short ones."""
+    out = []
+    for i in range(n):
+        q_a = robot.random_configuration(rng)
+        if i % 2:
+            q_b = robot.random_configuration(rng)
+        else:
+            q_b = np.clip(q_a + rng.normal(0, 0.25, robot.nq), robot.lower, robot.upper)
+        out.append((q_a, q_b))
+    return out
