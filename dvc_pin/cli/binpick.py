@@ -251,7 +251,10 @@ def _figure(points: np.ndarray, waypoints_px, camera, result, path: Path) -> Non
     ax.plot(wp[:, 0], wp[:, 1], "o", color="black", ms=4, label="waypoints", zorder=5)
     ax.plot(wp[-1, 0], wp[-1, 1], "*", color="tab:red", ms=12, label="goal (tool on target)",
             zorder=6)
-    ax.legend(loc="lower right", fontsize=8)
+    # The path ends at the goal, so the star stands for the trajectory's "end" marker too.
+    handles, labels = ax.get_legend_handles_labels()
+    keep = [i for i, label in enumerate(labels) if label != "end"]
+    ax.legend([handles[i] for i in keep], [labels[i] for i in keep], loc="lower right", fontsize=8)
     fig.tight_layout()
     fig.savefig(path, dpi=120)
 
