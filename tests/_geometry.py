@@ -47,3 +47,25 @@ def random_segments(robot, rng, n):
             q_b = np.clip(q_a + rng.normal(0, 0.25, robot.nq), robot.lower, robot.upper)
         out.append((q_a, q_b))
     return out
+
+
+def relative_travel(trajectory, points, joint, ref):
+    """Longest polyline path of ``points`` (fixed in ``joint``'s frame) seen from joint ``ref``.
+
+    ``trajectory`` is a list of per-sample joint placements (``data.oMi`` copies).
+    """
+    rel = [points @ M.rotation.T + M.translation for M in (p[ref].actInv(p[joint]) for p in trajectory)]
+    return np.linalg.norm(np.diff(np.array(rel), axis=0), axis=2).sum(0).max()
+
+
+def configurations_in_volume(scene, checker, rng, n, spread):
+    """``n`` collision-free configurations around the scene's ``approach`` configuration,
+    each within ``spread`` [rad] per joint and with the tool in the sampling volume."""
+    robot = scene.robot
+    centre = scene.configurations["approach"]
+    found = []
+    while len(found) < n:
+        q = np.clip(centre + rng.uniform(-1, 1, robot.nq) * spread, robot.lower, robot.upper)
+        if scene.sampling_volume.contains(robot.fk(q, scene.tool_frame).translation) and checker.is_valid(q):
+            found.append(q)
+    return np.array(found)

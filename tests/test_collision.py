@@ -8,7 +8,7 @@ import coal
 import numpy as np
 import pinocchio as pin
 import pytest
-from _geometry import random_segments, surface_points
+from _geometry import configurations_in_volume, random_segments, relative_travel, surface_points
 
 from dvc_pin import (
     BadParameterError,
@@ -135,16 +135,7 @@ def _dense_collides(checker, q_a, q_b, n=2001):
     return False
 
 
-def _near_bin_configurations(scene, checker, rng, n):
-    robot = scene.robot
-    centre = scene.configurations["approach"]
-    spread = np.array([0.7, 0.5, 0.6, 1.5, 0.9, 1.5])
-    found = []
-    while len(found) < n:
-        q = np.clip(centre + rng.uniform(-1, 1, 6) * spread, robot.lower, robot.upper)
-        if scene.sampling_volume.contains(robot.fk(q, scene.tool_frame).translation) and checker.is_valid(q):
-            found.append(q)
-    return np.array(found)
+_NEAR_BIN_SPREAD = np.array([0.7, 0.5, 0.6, 1.5, 0.9, 1.5])  # [rad] about 'approach'
 
 
 def _check_soundness(checker, segments):
@@ -168,7 +159,7 @@ def test_sound_against_dense_sampling_near_the_bin():
     scene = load_scene("bin_picking")
     checker = CollisionChecker(scene.robot, scene)
     rng = np.random.default_rng(2024)
-    qs = _near_bin_configurations(scene, checker, rng, 1000)
+    qs = configurations_in_volume(scene, checker, rng, 1000, _NEAR_BIN_SPREAD)
     free, not_free, confirmed = _check_soundness(checker, zip(qs[::2], qs[1::2], strict=True))
     assert free + not_free == 500
     assert free > 100 and confirmed >= 5, (free, not_free, confirmed)
@@ -196,7 +187,7 @@ def test_every_bound_is_sound_and_tighter_costs_fewer_tests():
     scene = load_scene("bin_picking")
     checkers = {k: CollisionChecker(scene.robot, scene, bound=k) for k in ("exact", "tight", "independent")}
     rng = np.random.default_rng(9)
-    qs = _near_bin_configurations(scene, checkers["tight"], rng, 80)
+    qs = configurations_in_volume(scene, checkers["tight"], rng, 80, _NEAR_BIN_SPREAD)
     totals = dict.fromkeys(checkers, 0)
     for q_a, q_b in zip(qs[::2], qs[1::2], strict=True):
         results = {k: c.check(q_a, q_b) for k, c in checkers.items()}
@@ -417,11 +408,7 @@ def test_tight_envelope_bounds_exceed_measured_travel_on_pieces(name):
     tightened = 0
 
     def travel(traj, g, ref):
-        rel = []
-        for placements in traj:
-            M = placements[ref].actInv(placements[joints[g]])
-            rel.append(points[g] @ M.rotation.T + M.translation)
-        return np.linalg.norm(np.diff(np.array(rel), axis=0), axis=2).sum(0).max()
+        return relative_travel(traj, points[g], joints[g], ref)
 
     for q_a, q_b in random_segments(robot, rng, 150):
         checker._begin(q_a, q_b)

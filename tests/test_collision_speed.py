@@ -12,7 +12,7 @@ import coal
 import numpy as np
 import pinocchio as pin
 import pytest
-from _geometry import random_segments, surface_points
+from _geometry import random_segments, relative_travel, surface_points
 
 from dvc_pin import CollisionChecker, load_robot, load_scene
 from dvc_pin.certifier import certify
@@ -43,9 +43,7 @@ def test_engine_path_bounds_match_the_plain_path_and_exceed_measured_travel(name
     rng = np.random.default_rng(33)
 
     def travel(traj, g, ref):
-        rel = [points[g] @ M.rotation.T + M.translation
-               for M in (p[ref].actInv(p[joints[g]]) for p in traj)]
-        return np.linalg.norm(np.diff(np.array(rel), axis=0), axis=2).sum(0).max()
+        return relative_travel(traj, points[g], joints[g], ref)
 
     for q_a, q_b in random_segments(robot, rng, 60):
         checker._begin(q_a, q_b)

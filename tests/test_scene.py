@@ -9,6 +9,7 @@ import coal
 import numpy as np
 import pinocchio as pin
 import pytest
+from _geometry import configurations_in_volume
 
 from dvc_pin import CollisionChecker, SceneError, known_scenes, load_scene
 from dvc_pin.camera import PinholeCamera
@@ -242,22 +243,13 @@ def test_bin_picking_is_the_paper_cell(bin_scene):
     assert scene.sampling_volume.contains(robot.fk(q, scene.tool_frame).translation)
 
 
-def _above_bin_configurations(scene, checker, rng, n):
-    robot = scene.robot
-    centre = scene.configurations["approach"]
-    spread = np.array([0.6, 0.5, 0.6, 1.5, 0.8, 1.5])
-    found = []
-    while len(found) < n:
-        q = np.clip(centre + rng.uniform(-1, 1, 6) * spread, robot.lower, robot.upper)
-        if scene.sampling_volume.contains(robot.fk(q, scene.tool_frame).translation) and checker.is_valid(q):
-            found.append(q)
-    return np.array(found)
+_ABOVE_BIN_SPREAD = np.array([0.6, 0.5, 0.6, 1.5, 0.8, 1.5])  # [rad] about 'approach'
 
 
 def test_bin_walls_block_some_moves_above_the_bin(bin_scene):
     checker = CollisionChecker(bin_scene.robot, bin_scene)
     rng = np.random.default_rng(7)
-    qs = _above_bin_configurations(bin_scene, checker, rng, 200)
+    qs = configurations_in_volume(bin_scene, checker, rng, 200, _ABOVE_BIN_SPREAD)
     free = colliding = 0
     for q_a, q_b in zip(qs[::2], qs[1::2], strict=True):
         dense = any(checker.in_collision(q_a + s * (q_b - q_a)) for s in np.linspace(0, 1, 201))
@@ -276,9 +268,8 @@ def test_bin_moves_can_lose_the_pick_point(bin_scene):
     visibility = VisibilityChecker(robot, PinholeCamera.paper(), frame=bin_scene.camera_frame)
     checker = CollisionChecker(robot, bin_scene)
     rng = np.random.default_rng(3)
-    qs = [
-        q for q in _above_bin_configurations(bin_scene, checker, rng, 200) if visibility.is_visible(q, target)
-    ]
+    candidates = configurations_in_volume(bin_scene, checker, rng, 200, _ABOVE_BIN_SPREAD)
+    qs = [q for q in candidates if visibility.is_visible(q, target)]
     assert len(qs) >= 20
     outcomes = [
         visibility.check(q_a, q_b, target).visible for q_a, q_b in zip(qs[:-1:2], qs[1::2], strict=True)
