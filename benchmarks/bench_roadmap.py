@@ -24,7 +24,7 @@ import pinocchio as pin
 from dvc_pin import solve_ik
 from dvc_pin.camera import PinholeCamera
 from dvc_pin.collision import CollisionChecker
-from dvc_pin.roadmap import Roadmap
+from dvc_pin.planning import Roadmap
 from dvc_pin.scene import load_scene
 from dvc_pin.visibility import VisibilityChecker
 

@@ -25,23 +25,23 @@ import numpy as np
 import pinocchio as pin
 
 from dvc_pin import PinholeCamera, VisibilityChecker, load_robot, paper_experiments
-from dvc_pin.certifier import certify
+from dvc_pin.certifier import Provider, certify
 
 
-class ExactLengthOracle:
+class ExactLengthOracle(Provider):
     """The checker's clearances with ℓ = the measured arc length (a floor, not a bound)."""
 
     n_channels = 1
 
     def __init__(self, checker, target, samples=2001):
-        self.inner = checker._provider(target)
+        self.inner = checker.provider(target)
         self.checker, self.target, self.samples = checker, target, samples
 
     def channel_name(self, channel):
         return "frustum"
 
-    def evaluate(self, q, channels):
-        return self.inner.evaluate(q, channels)
+    def evaluate(self, q, channels, s):
+        return self.inner.evaluate(q, channels, s)
 
     def bound(self, q_a, pa, q_b, pb, channels):
         s = np.linspace(0.0, 1.0, self.samples)

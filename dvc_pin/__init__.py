@@ -21,10 +21,9 @@ from dvc_pin.errors import (
     UnknownFrameError,
     UnknownRobotError,
 )
-from dvc_pin.ik import IKResult, solve_ik
+from dvc_pin.kinematics import IKResult, JointAxes, Robot, known_robots, load_robot, solve_ik
 from dvc_pin.paper import PaperExperiment, paper_experiments
-from dvc_pin.roadmap import BuildStats, PlanResult, Roadmap
-from dvc_pin.robot import JointAxes, Robot, known_robots, load_robot
+from dvc_pin.planning import BuildStats, PlanResult, Roadmap
 from dvc_pin.scene import Obstacle, SamplingVolume, Scene, known_scenes, load_scene
 from dvc_pin.visibility import PathVisibilityResult, VisibilityChecker, VisibilityResult
 

@@ -158,16 +158,16 @@ def test_piece_bounds_and_acceleration_with_the_whole_segments_direction(name, m
         q_a, q_b = _segment(robot, rng)
         target = (_near_axis_target(robot, chk, q_a, rng) if trial % 2
                   else rng.uniform(-1.5, 1.5, 3))
-        provider = chk._provider(target)
+        provider = chk.provider(target)
         provider.set_direction(q_b - q_a)
         depth = int(rng.integers(0, 14))
         k = int(rng.integers(0, 2**depth))
         q0 = q_a + (k / 2**depth) * (q_b - q_a)
         q1 = q_a + ((k + 1) / 2**depth) * (q_b - q_a)
-        _, pa = provider.evaluate(q0, ONE)
-        _, pb = provider.evaluate(q1, ONE)
+        _, pa = provider.evaluate(q0, ONE, 0.0)
+        _, pb = provider.evaluate(q1, ONE, 1.0)
         ell = float(provider.bound(q0, pa, q1, pb, ONE)[0])
-        accel = provider._accel[2]
+        accel = provider.last_accel
         length = _arc_length(chk, q0, q1, target)
         assert length <= ell * (1 + 1e-9) + 1e-13, (name, trial, depth)
         s = np.linspace(0.0, 1.0, 41)  # coarse: rounding stays far below the measured value

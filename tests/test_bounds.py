@@ -6,21 +6,20 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from dvc_pin.bounds import (
+from dvc_pin.camera import PinholeCamera
+from dvc_pin.kinematics import camera_chain, load_robot
+from dvc_pin.travel.target import (
     bound_paper,
     bound_tight,
     bound_tight_and_accel,
-    camera_chain,
     clearance_stays_positive,
     end_acceleration,
     paper_radii,
     second_order,
     segment_radii,
-    tent_integral,
     velocity_columns,
 )
-from dvc_pin.camera import PinholeCamera
-from dvc_pin.robot import load_robot
+from dvc_pin.travel.tent import tent_integral
 from dvc_pin.visibility import VisibilityChecker
 
 N_SEGMENTS = 300
@@ -72,7 +71,7 @@ def _segments(robot, chain_checker, camera, rng, n):
     rays = np.array([camera.ray(a, b) for a, b in zip(rng.uniform(x0, x1, n),
                                                        rng.uniform(y0, y1, n), strict=True)])
     p_cam = rays * rng.uniform(0.3, 3.0, n)[:, None]
-    R, t = chain_checker._batch_pose(q_t)
+    R, t = chain_checker.chain.poses(q_t)
     targets = t + np.einsum("nij,nj->ni", R, p_cam)
     return q_a, q_b, targets
 
@@ -86,7 +85,7 @@ def _arc_lengths(checker, q_a, q_b, targets, steps=N_STEPS, chunk=50):
         qa, qb, P = q_a[lo:lo + chunk], q_b[lo:lo + chunk], targets[lo:lo + chunk]
         k = len(qa)
         qs = (qa[:, None, :] + s[None, :, None] * (qb - qa)[:, None, :]).reshape(-1, qa.shape[1])
-        R, t = checker._batch_pose(qs)
+        R, t = checker.chain.poses(qs)
         rel = np.repeat(P, len(s), axis=0) - t
         p = np.einsum("nji,nj->ni", R, rel).reshape(k, len(s), 3)
         lengths.append(np.linalg.norm(np.diff(p, axis=1), axis=2).sum(axis=1))

@@ -5,11 +5,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from dvc_pin.certifier import Outcome, certify
+from dvc_pin.certifier import Outcome, Provider, certify
 from dvc_pin.errors import BadParameterError
 
 
-class CirclePoint:
+class CirclePoint(Provider):
     """A point on the unit circle at angle q[0], and half-planes y <= h_c (one per channel).
 
     Clearance of channel c: h_c - y (the distance to the line y = h_c, positive below it).
@@ -24,7 +24,7 @@ class CirclePoint:
     def channel_name(self, channel):
         return f"y<={self.heights[channel]}"
 
-    def evaluate(self, q, channels):
+    def evaluate(self, q, channels, s):
         self.evaluated[channels] += 1
         return self.heights[channels] - np.sin(q[0]), None
 

@@ -17,7 +17,8 @@ from dvc_pin import (
     load_robot,
     load_scene,
 )
-from dvc_pin.collision_bounds import hop_lengths, path_joints, support_points, tent_integral
+from dvc_pin.travel.body import hop_lengths, path_joints, support_points
+from dvc_pin.travel.tent import tent_integral
 
 
 # ---------------------------------------------------------------- helpers
@@ -107,7 +108,7 @@ def test_support_points_enclose_the_geometry():
 
 
 def test_tent_integral_matches_the_visibility_helper():
-    from dvc_pin.bounds import tent_integral as scalar_tent
+    from dvc_pin.travel.tent import tent_integral as scalar_tent
 
     rng = np.random.default_rng(0)
     a, b = rng.uniform(0, 2, 200), rng.uniform(0, 2, 200)

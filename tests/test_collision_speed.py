@@ -15,7 +15,7 @@ import pytest
 from _geometry import random_segments, relative_travel, surface_points
 
 from dvc_pin import CollisionChecker, load_robot, load_scene
-from dvc_pin.certifier import certify
+from dvc_pin.certifier import Provider, certify
 
 
 def _far_obstacle_scene():
@@ -73,15 +73,17 @@ def test_engine_path_bounds_match_the_plain_path_and_exceed_measured_travel(name
             assert measured <= fast[c] * (1 + 1e-9) + 1e-12, (name, c, measured, fast[c])
 
 
-class _BothBounds:
+class _BothBounds(Provider):
     """A provider computing both bounds for every pair on every piece, from configurations."""
 
     def __init__(self, checker):
         self.checker = checker
         self.n_channels = checker.n_channels
-        self.channel_name = checker.channel_name
 
-    def evaluate(self, q, channels):
+    def channel_name(self, channel):
+        return self.checker.channel_name(channel)
+
+    def evaluate(self, q, channels, s):
         return self.checker.evaluate(q, channels)  # no s: the plain path
 
     def bound(self, q_a, pa, q_b, pb, channels):

@@ -20,7 +20,8 @@ from dvc_pin.errors import (
     ConfigurationError,
     RoadmapFileError,
 )
-from dvc_pin.roadmap import BuildStats, PlanResult, Roadmap, _checker_settings
+from dvc_pin.planning import BuildStats, PlanResult, Roadmap
+from dvc_pin.planning.roadmap import _checker_settings
 
 
 # ----------------------------------------------------------- pure graph logic (doubles)
@@ -180,7 +181,7 @@ def test_interrupted_save_keeps_the_previous_file(irb6600, tmp_path, monkeypatch
     def crash(*args, **kwargs):
         raise KeyboardInterrupt
 
-    monkeypatch.setattr("dvc_pin.roadmap.os.replace", crash)
+    monkeypatch.setattr("dvc_pin.planning.roadmap.os.replace", crash)
     roadmap.graph.add_edge(0, 1, weight=1.0, certified=True, evaluations=0,
                            distance_queries=0, min_clearance=1.0)
     with pytest.raises(KeyboardInterrupt):
@@ -218,7 +219,7 @@ def cell():
 
 @pytest.fixture(scope="module")
 def eager(cell):
-    from dvc_pin.roadmap import SerialExecutor
+    from dvc_pin.planning import SerialExecutor
 
     return Roadmap.build(cell["robot"], cell["scene"], cell["collision"], n_vertices=150,
                          k_neighbours=15, seed=0, executor=SerialExecutor(), progress=False)
@@ -322,7 +323,7 @@ def test_restart_scheme_also_plans_in_the_bin(eager, cell):
 def test_same_seed_same_roadmap_serial_and_process_pool(cell):
     from concurrent.futures import ProcessPoolExecutor
 
-    from dvc_pin.roadmap import SerialExecutor
+    from dvc_pin.planning import SerialExecutor
 
     args = (cell["robot"], cell["scene"], cell["collision"])
     kw = {"n_vertices": 60, "k_neighbours": 8, "seed": 5, "progress": False}

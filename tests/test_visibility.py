@@ -180,15 +180,15 @@ def test_derivative_test_is_counted_apart(irb6600, checker):
 
 
 def test_certifier_second_test_needs_a_provider_method():
-    from dvc_pin.certifier import certify
+    from dvc_pin.certifier import Provider, certify
 
-    class OneChannel:
+    class OneChannel(Provider):
         n_channels = 1
 
         def channel_name(self, c):
             return "c"
 
-        def evaluate(self, q, channels):
+        def evaluate(self, q, channels, s):
             return np.array([1.0]), None
 
         def bound(self, qa, pa, qb, pb, channels):

@@ -19,7 +19,8 @@ import pytest
 
 from dvc_pin.camera import PinholeCamera
 from dvc_pin.errors import BadParameterError, BadTargetError, ConfigurationError, UnknownFrameError
-from dvc_pin.viz import Viewer, _outward, frustum_corners
+from dvc_pin.viz import Viewer, frustum_corners
+from dvc_pin.viz.viewer import _outward
 
 
 @dataclass(frozen=True)

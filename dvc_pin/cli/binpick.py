@@ -74,7 +74,7 @@ def _pick_goal(scene, target: np.ndarray, q_start: np.ndarray):
     """The pick command: the tool's tip on the target, pointing straight down, by IK."""
     import pinocchio as pin
 
-    from dvc_pin.ik import solve_ik
+    from dvc_pin.kinematics.ik import solve_ik
 
     # tool z (the optical axis) = world -z; tool x = world -x (as the scene's start)
     rotation = np.diag([-1.0, 1.0, -1.0])
@@ -96,7 +96,7 @@ def run(args: argparse.Namespace) -> int:
     """Build or load the roadmap, plan, print, and write the figure and the path."""
     from dvc_pin.camera import PinholeCamera
     from dvc_pin.collision import CollisionChecker
-    from dvc_pin.roadmap import Roadmap, SerialExecutor
+    from dvc_pin.planning import Roadmap, SerialExecutor
     from dvc_pin.scene import load_scene
     from dvc_pin.visibility import VisibilityChecker
 

@@ -16,8 +16,8 @@ from pathlib import Path
 import numpy as np
 
 from dvc_pin.camera import PinholeCamera
+from dvc_pin.kinematics import load_robot
 from dvc_pin.paper import paper_experiments
-from dvc_pin.robot import load_robot
 from dvc_pin.visibility import VisibilityChecker
 
 

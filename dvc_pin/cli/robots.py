@@ -6,7 +6,7 @@ import argparse
 
 import numpy as np
 
-from dvc_pin.robot import known_robots, load_robot
+from dvc_pin.kinematics import known_robots, load_robot
 
 
 def register(subparsers) -> None:

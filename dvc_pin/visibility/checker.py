@@ -8,7 +8,7 @@ bisection engine :func:`dvc_pin.certifier.certify` with a single channel:
 
 - clearance ``d(q) = min_k (n̂_k · p - c_k)``, the distance from ``p`` to the frustum's
   boundary (:class:`~dvc_pin.camera.Frustum`; ``<= 0`` outside);
-- bound ``ℓ(q_a, q_b)`` on the arc length of ``p`` (:mod:`dvc_pin.bounds`).
+- bound ``ℓ(q_a, q_b)`` on the arc length of ``p`` (:mod:`dvc_pin.travel.target`).
 
 So the certificate's ``evaluations`` is the paper's count of Eq. (1) tests and its
 ``samples`` the number of kinematics calls (one Pinocchio FK, or FK + frame Jacobian
@@ -23,244 +23,45 @@ and an evaluation cap ends the check as inconclusive, never as visible.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+import threading
 
 import numpy as np
 import pinocchio as pin
 
-from dvc_pin.bounds import (
-    BOUNDS,
-    bound_tight_and_accel,
-    camera_chain,
-    clearance_stays_positive,
-    end_acceleration,
-    paper_radii,
-)
 from dvc_pin.camera import PinholeCamera
-from dvc_pin.certifier import Certificate, Outcome, Witness, certify
+from dvc_pin.certifier import Outcome, certify
+from dvc_pin.certifier.reasons import IN_VIEW, visibility_reason
 from dvc_pin.errors import BadParameterError, BadTargetError, ConfigurationError
-from dvc_pin.robot import Robot
+from dvc_pin.kinematics.chain import camera_chain
+from dvc_pin.kinematics.robot import Robot
+from dvc_pin.travel.target import BOUNDS
+from dvc_pin.visibility.provider import FrustumProvider
+from dvc_pin.visibility.results import PathVisibilityResult, VisibilityResult
 
-__all__ = ["PathVisibilityResult", "VisibilityChecker", "VisibilityResult"]
+__all__ = ["VisibilityChecker"]
 
 _ONE = np.zeros(1, dtype=np.intp)
-
-_REASONS = {
-    Outcome.CERTIFIED: "stays in view",
-    Outcome.ENDPOINT: "outside at an endpoint",
-    Outcome.VIOLATION: "left the view",
-    Outcome.MARGIN: "left the view",
-    Outcome.GRAZING: "grazes the border within tolerance",
-    Outcome.CAP: "evaluation cap reached (inconclusive)",
-}
-
-
-@dataclass(frozen=True, eq=False)
-class VisibilityResult:
-    """The answer of :meth:`VisibilityChecker.check` for one segment.
-
-    Attributes:
-        visible: True only if the target provably stays strictly inside the frustum
-            (more than ``tolerance`` from its boundary at every sample, Eq. (1) on
-            every piece).
-        evaluations: tests of Eq. (1) (the paper's measure).
-        kinematics_calls: FK (+ Jacobian) evaluations (the real cost).
-        min_clearance: smallest clearance ``d`` seen at a sample [m] (negative: outside).
-        witness: when not visible, where: ``s`` in [0, 1], the configuration ``q``,
-            the clearance there; None when visible.
-        face: the frustum face nearest the target at the witness (e.g. ``"x_min (-320 px)"``).
-        reason: "stays in view", "left the view", "grazes the border within
-            tolerance", "evaluation cap reached (inconclusive)", or "outside at an
-            endpoint" (with "behind the camera" when it is).
-        certificate: the engine's :class:`~dvc_pin.certifier.Certificate` (``tree``
-            filled when ``record=True``).
-        derivative_tests: tests of the optional derivative test (0 when it is off).
-    """
-
-    visible: bool
-    evaluations: int
-    kinematics_calls: int
-    min_clearance: float
-    witness: Witness | None
-    face: str | None
-    reason: str
-    certificate: Certificate
-    derivative_tests: int = 0
-
-    @property
-    def outcome(self) -> Outcome:
-        """The engine's :class:`~dvc_pin.certifier.Outcome`."""
-        return self.certificate.outcome
-
-
-@dataclass(frozen=True, eq=False)
-class PathVisibilityResult:
-    """The answer of :meth:`VisibilityChecker.check_path` for a piecewise-linear path.
-
-    Attributes:
-        visible: True only if every segment is visible.
-        failed_segment: index of the first segment that is not (waypoints
-            ``failed_segment`` → ``failed_segment + 1``), None when visible.
-        segments: the results of the segments checked, in order (the check stops at
-            the first failure).
-        evaluations, kinematics_calls: totals over the checked segments.
-        min_clearance: smallest clearance seen [m].
-        reason: the failing segment's reason, or "stays in view".
-    """
-
-    visible: bool
-    failed_segment: int | None
-    segments: tuple[VisibilityResult, ...]
-    evaluations: int
-    kinematics_calls: int
-    min_clearance: float
-    reason: str
-
-    @property
-    def witness(self) -> Witness | None:
-        """The failing segment's witness (its ``s`` is local to that segment)."""
-        if self.failed_segment is None:
-            return None
-        return self.segments[self.failed_segment].witness
-
-
-class _Provider:
-    """One check's clearance/bound model for :func:`certify` (one channel: the frustum)."""
-
-    n_channels = 1
-
-    def __init__(self, checker: VisibilityChecker, target: np.ndarray):
-        chain = checker.chain
-        self.model = checker.robot.model
-        self.data = checker._data
-        self.frame_id = chain.frame_id
-        cols = chain.q_index
-        m = len(cols)
-        contiguous = m and np.array_equal(cols, np.arange(cols[0], cols[0] + m))
-        self.cols = slice(int(cols[0]), int(cols[0]) + m) if contiguous else cols
-        self.revolute = tuple(bool(x) for x in chain.revolute)
-        self.target = target
-        self.normals = checker.camera.frustum.normals
-        self.offsets = checker.camera.frustum.offsets
-        self.zero_offsets = not self.offsets.any()
-        r, D = paper_radii(chain, target)
-        self.paper_r = r
-        self.paper_r_list = r.tolist()
-        self.chain_bound = D.tolist()
-        self.tight = checker.bound == "tight" or checker.derivative_test
-        self.paper = checker.bound == "paper"
-        self.faces = checker.derivative_test
-        self.calls = 0
-        self._accel = (None, None, 0.0)
-        self.direction = None
-
-    def set_direction(self, dq: np.ndarray) -> None:
-        """Set the whole segment's joint displacement.
-
-        Each sample then also computes the exact ``|dv/ds|`` along it; the bisection's
-        pieces are parallel to it, so theirs is that times h², h their share.
-        """
-        dq = np.asarray(dq, dtype=float)[self.cols]
-        k = int(np.argmax(np.abs(dq))) if dq.size else 0
-        if dq.size == 0 or dq[k] == 0.0:
-            self.direction = None
-            return
-        self.direction = dq
-        self._pivot = k
-        self._pivot_inv = 1.0 / float(dq[k])
-
-    def channel_name(self, channel: int) -> str:
-        return "frustum"
-
-    def evaluate(self, q: np.ndarray, channels: np.ndarray):
-        self.calls += 1
-        if self.tight:
-            J = pin.computeFrameJacobian(
-                self.model, self.data, q, self.frame_id, pin.LOCAL_WORLD_ALIGNED
-            )
-            pose = self.data.oMf[self.frame_id]
-        else:
-            pin.forwardKinematics(self.model, self.data, q)
-            pose = pin.updateFramePlacement(self.model, self.data, self.frame_id)
-        rel = self.target - pose.translation
-        R = pose.rotation
-        p = rel @ R  # Rᵀ (P - c), the target in the camera frame
-        if self.faces:
-            face_d = self.normals @ p - self.offsets
-            d = float(face_d.min())
-        elif self.zero_offsets:
-            d = float((self.normals @ p).min())
-        else:
-            d = float((self.normals @ p - self.offsets).min())
-        if not self.tight:
-            return (d,), None
-        # X = J_v + J_ω × (P - c) = J_v - [P - c]_× J_ω, columns of the supporting joints.
-        x, y, z = rel.tolist()
-        skew = np.array(((0.0, -z, y), (z, 0.0, -x), (-y, x, 0.0)))
-        Jc = J[:, self.cols]
-        X = Jc[:3] - skew @ Jc[3:]
-        rho = np.sqrt((X * X).sum(axis=0)).tolist()
-        acc = None if self.direction is None else end_acceleration(X, Jc[3:], self.direction)
-        if self.faces:
-            # d/ds of face distances = n̂ · v with v = -Rᵀ X Δq: keep -N Rᵀ.
-            return (d,), (X, rho, acc, face_d, -(self.normals @ R.T))
-        return (d,), (X, rho, acc)
-
-    def bound(self, q_a, payload_a, q_b, payload_b, channels):
-        dq = (q_b - q_a)[self.cols]
-        if self.paper:
-            ell = float(np.abs(dq) @ self.paper_r)
-            if not self.faces:
-                return (ell,)
-        X_a, rho_a, acc_a = payload_a[0], payload_a[1], payload_a[2]
-        X_b, rho_b, acc_b = payload_b[0], payload_b[1], payload_b[2]
-        if acc_a is not None and acc_b is not None:
-            h = float(dq[self._pivot]) * self._pivot_inv  # this piece's share of the segment
-            acc_a, acc_b = acc_a * h * h, acc_b * h * h
-        else:
-            acc_a = acc_b = None
-        tight, accel = bound_tight_and_accel(
-            dq, self.revolute, self.paper_r_list, self.chain_bound, X_a, rho_a, X_b, rho_b,
-            acc_a, acc_b,
-        )
-        if self.faces:
-            self._accel = (payload_a, payload_b, accel)
-        return (ell if self.paper else tight,)
-
-    def second_test(self, q_a, payload_a, q_b, payload_b, channels, threshold):
-        """The derivative test (:func:`~dvc_pin.bounds.clearance_stays_positive`) per face."""
-        pa, pb, accel = self._accel
-        if pa is not payload_a or pb is not payload_b:  # not right after bound(): redo A
-            self.bound(q_a, payload_a, q_b, payload_b, channels)
-            accel = self._accel[2]
-        dq = (q_b - q_a)[self.cols]
-        slope_a = payload_a[4] @ (payload_a[0] @ dq)
-        slope_b = payload_b[4] @ (payload_b[0] @ dq)
-        ok = clearance_stays_positive(
-            payload_a[3] - threshold, slope_a, payload_b[3] - threshold, slope_b, accel
-        )
-        return (bool(ok.all()),)
 
 
 class VisibilityChecker:
     """Certifies that a base-fixed target stays in a robot-mounted camera's view.
 
     Args:
-        robot: the :class:`~dvc_pin.robot.Robot`.
+        robot: the :class:`~dvc_pin.kinematics.Robot`.
         camera: the :class:`~dvc_pin.camera.PinholeCamera` (its frame's +z is the
             optical axis).
         frame: the robot frame the camera sits at (``"tool0"``; the paper: the camera
             frame coincides with the end-effector's). Mount a camera elsewhere with
             ``robot.add_frame`` first.
         bound: ``"tight"`` (default) or ``"paper"`` (Eq. (4) with compounded radii);
-            see :mod:`dvc_pin.bounds`.
+            see :mod:`dvc_pin.travel.target`.
         tolerance: a sample closer than this to the frustum's boundary counts as
             leaving [m], > 0; it is what makes a grazing check end.
         max_evaluations: cap on Eq. (1) tests per segment; reaching it returns not
             visible (inconclusive).
         derivative_test: off by default. When on, a piece Eq. (1) cannot close is also
             tried with a second-order test on each face's clearance
-            (:func:`~dvc_pin.bounds.clearance_stays_positive`) before it is split; the
+            (:func:`~dvc_pin.travel.target.clearance_stays_positive`) before it is split; the
             result's ``derivative_tests`` counts those tests, ``evaluations`` still
             counts Eq. (1) tests only.
 
@@ -302,19 +103,29 @@ class VisibilityChecker:
         self.tolerance = float(tolerance)
         self.max_evaluations = int(max_evaluations)
         self.derivative_test = bool(derivative_test)
-        self._data = robot.model.createData()
-        self._batch = None
+        self._local = threading.local()
 
-    # ------------------------------------------------------------ pickling
+    # ------------------------------------------------------------ threads, pickling
+    def _data(self) -> pin.Data:
+        """A Pinocchio ``Data`` of the calling thread (made once per thread).
+
+        A ``Data`` is scratch memory every kinematics call writes into; one per thread
+        is what makes the checker safe to share between threads. Everything else it
+        holds is read-only after construction.
+        """
+        data = getattr(self._local, "data", None)
+        if data is None:
+            data = self._local.data = self.robot.model.createData()
+        return data
+
     def __getstate__(self):
         state = self.__dict__.copy()
-        state["_data"] = None
-        state["_batch"] = None
+        del state["_local"]
         return state
 
     def __setstate__(self, state):
         self.__dict__.update(state)
-        self._data = self.robot.model.createData()
+        self._local = threading.local()
 
     def __repr__(self) -> str:
         return (
@@ -342,8 +153,9 @@ class VisibilityChecker:
         """The target's coordinates in the camera frame at ``q`` [m]."""
         q = self.robot.check_q(q)
         P = self._check_target(target)
-        pin.forwardKinematics(self.robot.model, self._data, q)
-        pose = pin.updateFramePlacement(self.robot.model, self._data, self.chain.frame_id)
+        data = self._data()
+        pin.forwardKinematics(self.robot.model, data, q)
+        pose = pin.updateFramePlacement(self.robot.model, data, self.chain.frame_id)
         return (P - pose.translation) @ pose.rotation
 
     def clearance(self, q, target) -> float:
@@ -362,54 +174,16 @@ class VisibilityChecker:
     def target_in_camera_batch(self, qs, target) -> np.ndarray:
         """``(N, 3)`` the target in the camera frame at each row of ``qs`` ``(N, nq)``.
 
-        A product of exponentials over the supporting joints, vectorised with numpy
-        (one pass over the joints for all rows); it agrees with Pinocchio's FK to
+        Batched FK (:meth:`~dvc_pin.kinematics.CameraChain.poses`, a product of
+        exponentials vectorised over the rows); it agrees with Pinocchio's FK to
         rounding and is what dense sampling uses.
         """
         qs = np.asarray(qs, dtype=float)
         if qs.ndim != 2 or qs.shape[1] != self.robot.nq:
             raise ConfigurationError(f"qs must have shape (N, {self.robot.nq}), got {qs.shape}")
         P = self._check_target(target)
-        R, t = self._batch_pose(qs)
+        R, t = self.chain.poses(qs)
         return np.einsum("nji,nj->ni", R, P - t)
-
-    def _batch_pose(self, qs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        if self._batch is None:
-            model = self.robot.model
-            data = model.createData()
-            pin.forwardKinematics(model, data, np.clip(np.zeros(self.robot.nq), self.robot.lower,
-                                                       self.robot.upper))
-            joints = []
-            for k, j in enumerate(self.chain.joint_ids):
-                placement = model.jointPlacements[j]
-                subspace = np.asarray(data.joints[j].S).reshape(6)
-                rev = bool(self.chain.revolute[k])
-                axis = subspace[3:] if rev else subspace[:3]
-                axis = axis / np.linalg.norm(axis)
-                K = np.array(
-                    [[0.0, -axis[2], axis[1]], [axis[2], 0.0, -axis[0]], [-axis[1], axis[0], 0.0]]
-                )
-                joints.append((placement.rotation.copy(), placement.translation.copy(), rev, axis,
-                               K, K @ K, int(self.chain.q_index[k])))
-            frame = model.frames[self.chain.frame_id].placement
-            self._batch = (joints, frame.rotation.copy(), frame.translation.copy())
-        joints, fR, ft = self._batch
-        n = qs.shape[0]
-        R = np.broadcast_to(np.eye(3), (n, 3, 3)).copy()
-        t = np.zeros((n, 3))
-        for pR, pt, rev, axis, K, K2, col in joints:
-            t = t + R @ pt
-            R = R @ pR
-            qk = qs[:, col]
-            if rev:
-                rot = (np.eye(3) + np.sin(qk)[:, None, None] * K
-                       + (1.0 - np.cos(qk))[:, None, None] * K2)
-                R = R @ rot
-            else:
-                t = t + (R @ axis) * qk[:, None]
-        t = t + R @ ft
-        R = R @ fR
-        return R, t
 
     def image_trajectory(self, q_a, q_b, target, n: int = 200) -> np.ndarray:
         """``(n, 2)`` image points [px] at ``n`` evenly spaced ``s`` in [0, 1] (NaN behind)."""
@@ -422,21 +196,26 @@ class VisibilityChecker:
         return self.camera.project(self.target_in_camera_batch(qs, target))
 
     # ------------------------------------------------------------ checks
-    def _provider(self, target: np.ndarray) -> _Provider:
-        return _Provider(self, target)
+    def provider(self, target) -> FrustumProvider:
+        """A new provider for one check of ``target`` (for :func:`~dvc_pin.certifier.certify`).
+
+        It carries its own per-check state and the calling thread's Pinocchio ``Data``;
+        :meth:`check` makes one per call. Useful to inspect the bound on a piece.
+        """
+        return FrustumProvider(self, self._check_target(target), self._data())
 
     def motion_bound(self, q_a, q_b, target) -> float:
         """The bound ℓ(q_a, q_b) this checker uses for a whole segment [m].
 
         An upper bound on the target's arc length in the camera frame along the
-        segment (see :mod:`dvc_pin.bounds`).
+        segment (see :mod:`dvc_pin.travel.target`).
         """
         q_a = self.robot.check_q(q_a, within_limits=True, name="q_a")
         q_b = self.robot.check_q(q_b, within_limits=True, name="q_b")
-        provider = self._provider(self._check_target(target))
+        provider = self.provider(target)
         provider.set_direction(q_b - q_a)
-        _, pa = provider.evaluate(q_a, _ONE)
-        _, pb = provider.evaluate(q_b, _ONE)
+        _, pa = provider.evaluate(q_a, _ONE, 0.0)
+        _, pb = provider.evaluate(q_b, _ONE, 1.0)
         return float(provider.bound(q_a, pa, q_b, pb, _ONE)[0])
 
     def check(self, q_start, q_end, target, *, record: bool = False) -> VisibilityResult:
@@ -459,7 +238,7 @@ class VisibilityChecker:
         return self._check(q_a, q_b, P, record)
 
     def _check(self, q_a, q_b, P, record) -> VisibilityResult:
-        provider = self._provider(P)
+        provider = self.provider(P)
         provider.set_direction(q_b - q_a)
         cert = certify(
             provider,
@@ -471,7 +250,7 @@ class VisibilityChecker:
             second_test=self.derivative_test,
         )
         face = None
-        reason = _REASONS[cert.outcome]
+        reason = visibility_reason(cert.outcome)
         if cert.witness is not None:
             p = self.target_in_camera(cert.witness.q, P)
             frustum = self.camera.frustum
@@ -526,5 +305,5 @@ class VisibilityChecker:
             evaluations=sum(r.evaluations for r in results),
             kinematics_calls=sum(r.kinematics_calls for r in results),
             min_clearance=min(r.min_clearance for r in results),
-            reason=results[-1].reason if failed is not None else _REASONS[Outcome.CERTIFIED],
+            reason=results[-1].reason if failed is not None else IN_VIEW,
         )

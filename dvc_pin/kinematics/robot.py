@@ -20,44 +20,11 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
-from dvc_pin._resources import data_dir, example_robot_data_share
-from dvc_pin.errors import (
-    BadParameterError,
-    BadUrdfError,
-    ConfigurationError,
-    MissingPackageError,
-    UnknownFrameError,
-    UnknownRobotError,
-)
+from dvc_pin.errors import BadParameterError, BadUrdfError, ConfigurationError, UnknownFrameError
+from dvc_pin.kinematics.axes import PRISMATIC, REVOLUTE, is_revolute, world_axes
 
-__all__ = ["JointAxes", "Robot", "known_robots", "load_robot"]
+__all__ = ["JointAxes", "Robot"]
 
-# Robots of example-robot-data, by name: (URDF, SRDF) under its ``robots`` folder.
-_EXAMPLE_ROBOTS: dict[str, tuple[str, str | None]] = {
-    "ur3": ("ur_description/urdf/ur3_robot.urdf", "ur_description/srdf/ur5.srdf"),
-    "ur5": ("ur_description/urdf/ur5_robot.urdf", "ur_description/srdf/ur5.srdf"),
-    "ur10": ("ur_description/urdf/ur10_robot.urdf", "ur_description/srdf/ur5.srdf"),
-    "panda": ("panda_description/urdf/panda.urdf", "panda_description/srdf/panda.srdf"),
-}
-
-# Pinocchio joint models dvc_pin's bounds know: one degree of freedom each.
-_REVOLUTE = {"JointModelRX", "JointModelRY", "JointModelRZ", "JointModelRevoluteUnaligned"}
-_PRISMATIC = {"JointModelPX", "JointModelPY", "JointModelPZ", "JointModelPrismaticUnaligned"}
-
-
-def _bundled_robots() -> dict[str, Path]:
-    robots = data_dir("robots")
-    found = {}
-    for folder in sorted(p for p in robots.iterdir() if p.is_dir()):
-        urdf = folder / f"{folder.name}.urdf"
-        if urdf.is_file():
-            found[folder.name] = urdf
-    return found
-
-
-def known_robots() -> list[str]:
-    """Names :func:`load_robot` accepts: the bundled robots, then example-robot-data's."""
-    return [*_bundled_robots(), *_EXAMPLE_ROBOTS]
 
 
 @dataclass(frozen=True)
@@ -114,9 +81,7 @@ class Robot:
         self._check_joints()
         self.data = model.createData()
         self.joint_names: tuple[str, ...] = tuple(model.names[1:])
-        self._revolute = np.array(
-            [model.joints[j].shortname() in _REVOLUTE for j in range(1, model.njoints)]
-        )
+        self._revolute = np.array([is_revolute(model.joints[j]) for j in range(1, model.njoints)])
 
     # ------------------------------------------------------------------ model
     def _check_joints(self) -> None:
@@ -124,7 +89,7 @@ class Robot:
         for j in range(1, model.njoints):
             kind = model.joints[j].shortname()
             name = model.names[j]
-            if kind not in _REVOLUTE | _PRISMATIC:
+            if kind not in REVOLUTE | PRISMATIC:
                 raise BadUrdfError(
                     f"{self.name}: joint {name!r} is a {kind}; dvc_pin supports bounded "
                     "revolute and prismatic joints only"
@@ -269,16 +234,7 @@ class Robot:
         """
         q = self.check_q(q)
         pin.forwardKinematics(self.model, self.data, q)
-        n = self.model.njoints - 1
-        points = np.empty((n, 3))
-        directions = np.empty((n, 3))
-        for j in range(1, self.model.njoints):
-            oMi = self.data.oMi[j]
-            subspace = np.asarray(self.data.joints[j].S).reshape(6)
-            local = subspace[3:] if self._revolute[j - 1] else subspace[:3]
-            direction = oMi.rotation @ local
-            points[j - 1] = oMi.translation
-            directions[j - 1] = direction / np.linalg.norm(direction)
+        points, directions = world_axes(self.model, self.data, range(1, self.model.njoints))
         return JointAxes(self.joint_names, points, directions, self._revolute.copy())
 
     def copy(self) -> Robot:
@@ -326,146 +282,4 @@ def _rebuild_robot(name, model, collision_model, visual_model, urdf_path, srdf_p
         urdf_path=urdf_path,
         srdf_path=srdf_path,
         package_dirs=package_dirs,
-    )
-
-
-# --------------------------------------------------------------------- loading
-def _resolve_mesh(filename: str, urdf_dir: Path, package_dirs: tuple[str, ...]) -> Path | None:
-    """The file a URDF mesh reference points to, or None if none of the places has it."""
-    if filename.startswith("package://"):
-        rest = filename[len("package://") :]
-        for base in package_dirs:
-            candidate = Path(base) / rest
-            if candidate.is_file():
-                return candidate
-        return None
-    if filename.startswith("file://"):
-        filename = filename[len("file://") :]
-    path = Path(filename)
-    if not path.is_absolute():
-        path = urdf_dir / path
-    return path if path.is_file() else None
-
-
-def _validate_urdf(path: Path, package_dirs: tuple[str, ...]) -> None:
-    """Parse with yourdfpy and report, by name, what Pinocchio would choke on."""
-    try:
-        import yourdfpy
-    except ImportError:  # pragma: no cover - a declared dependency
-        raise MissingPackageError("yourdfpy", "to validate URDF files") from None
-    try:
-        urdf = yourdfpy.URDF.load(
-            str(path),
-            build_scene_graph=False,
-            build_collision_scene_graph=False,
-            load_meshes=False,
-            load_collision_meshes=False,
-        )
-    except Exception as exc:  # lxml and yourdfpy raise many kinds
-        raise BadUrdfError(f"{path} is not a valid URDF file: {exc}") from None
-    robot = urdf.robot
-    if not robot.links:
-        raise BadUrdfError(f"{path}: the URDF has no <link>")
-    for joint in robot.joints:
-        if joint.type in ("revolute", "prismatic"):
-            limit = joint.limit
-            if limit is None or limit.lower is None or limit.upper is None:
-                raise BadUrdfError(
-                    f"{path}: joint {joint.name!r} ({joint.type}) has no <limit lower= upper=>; "
-                    "dvc_pin needs position limits on every moving joint"
-                )
-            if limit.lower > limit.upper:
-                raise BadUrdfError(
-                    f"{path}: joint {joint.name!r} has lower limit {limit.lower} > upper {limit.upper}"
-                )
-        elif joint.type == "continuous":
-            raise BadUrdfError(
-                f"{path}: joint {joint.name!r} is continuous (no position limits); "
-                "make it revolute with <limit lower= upper=>"
-            )
-        elif joint.type not in ("fixed",):
-            raise BadUrdfError(
-                f"{path}: joint {joint.name!r} is {joint.type}; dvc_pin supports revolute, "
-                "prismatic and fixed joints"
-            )
-    for link in robot.links:
-        for kind, elements in (("collision", link.collisions), ("visual", link.visuals)):
-            for element in elements:
-                geometry = element.geometry
-                mesh = getattr(geometry, "mesh", None) if geometry is not None else None
-                if mesh is None:
-                    continue
-                if _resolve_mesh(mesh.filename, path.parent, package_dirs) is None:
-                    raise BadUrdfError(
-                        f"{path}: the {kind} mesh {mesh.filename!r} of link {link.name!r} cannot "
-                        f"be found (package_dirs: {list(package_dirs) or 'none'})"
-                    )
-
-
-def load_robot(name_or_path: str | Path, *, package_dirs: list[str] | None = None) -> Robot:
-    """Load a robot by name or from a URDF file.
-
-    Args:
-        name_or_path: ``"irb6600"`` (bundled), an example-robot-data arm
-            (``"ur3"``, ``"ur5"``, ``"ur10"``, ``"panda"``), or the path of a URDF.
-        package_dirs: folders in which ``package://`` URIs are resolved, in addition
-            to example-robot-data's (when installed).
-
-    Returns:
-        The :class:`Robot`, with collision and visual geometry loaded.
-
-    Raises:
-        UnknownRobotError: a name that is none of the above and not a file.
-        MissingPackageError: an example-robot-data arm without that package.
-        BadUrdfError: a malformed URDF, a moving joint without limits, a mesh that
-            cannot be found, or an unsupported joint type.
-    """
-    extra = tuple(str(Path(p)) for p in (package_dirs or ()))
-    srdf: Path | None = None
-    bundled = _bundled_robots()
-    key = str(name_or_path)
-    if isinstance(name_or_path, str) and key.lower() in bundled:
-        urdf_path = bundled[key.lower()]
-        name = key.lower()
-        dirs = extra
-    elif isinstance(name_or_path, str) and key.lower() in _EXAMPLE_ROBOTS:
-        name = key.lower()
-        share = example_robot_data_share()
-        urdf_rel, srdf_rel = _EXAMPLE_ROBOTS[name]
-        robots_dir = share / "example-robot-data" / "robots"
-        urdf_path = robots_dir / urdf_rel
-        srdf = robots_dir / srdf_rel if srdf_rel else None
-        dirs = (*extra, str(share))
-    else:
-        urdf_path = Path(name_or_path).expanduser()
-        if not urdf_path.exists():
-            if urdf_path.suffix.lower() in (".urdf", ".xml") or len(urdf_path.parts) > 1:
-                raise BadUrdfError(f"URDF file {str(urdf_path)!r} does not exist")
-            raise UnknownRobotError(key, known_robots())
-        if not urdf_path.is_file():
-            raise BadUrdfError(f"{str(urdf_path)!r} is not a file")
-        name = urdf_path.stem
-        dirs = extra
-        try:
-            dirs = (*extra, str(example_robot_data_share()))
-        except MissingPackageError:
-            pass
-        dirs = (*dirs, str(urdf_path.parent))
-    _validate_urdf(urdf_path, dirs)
-    try:
-        model, collision_model, visual_model = pin.buildModelsFromUrdf(
-            str(urdf_path), package_dirs=list(dirs)
-        )
-    except Exception as exc:  # Pinocchio raises ValueError/RuntimeError from C++
-        raise BadUrdfError(f"Pinocchio cannot load {urdf_path}: {exc}") from None
-    if model.nq == 0:
-        raise BadUrdfError(f"{urdf_path}: the robot has no moving joint")
-    return Robot(
-        name,
-        model,
-        collision_model,
-        visual_model,
-        urdf_path=urdf_path,
-        srdf_path=srdf,
-        package_dirs=dirs,
     )

@@ -68,7 +68,7 @@ import yaml
 
 from dvc_pin._resources import data_dir
 from dvc_pin.errors import DvcPinError, SceneError
-from dvc_pin.robot import Robot, load_robot
+from dvc_pin.kinematics import Robot, load_robot
 
 __all__ = ["Obstacle", "SamplingVolume", "Scene", "known_scenes", "load_scene"]
 
@@ -138,7 +138,7 @@ class Scene:
     Attributes:
         name: the scene's name.
         path: the file it came from (None when built in code).
-        robot: the :class:`~dvc_pin.robot.Robot`, base placed, with the camera and tool
+        robot: the :class:`~dvc_pin.kinematics.Robot`, base placed, with the camera and tool
             frames added.
         obstacles: tuple of :class:`Obstacle`.
         targets: name -> point (3,) in the world frame [m].

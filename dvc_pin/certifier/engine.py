@@ -25,63 +25,21 @@ halves shrink, every sound bound shrinks with them while ``d_a + d_b - 2t`` stay
 certified. The engine never answers "certified" unless every channel passed Eq. (1) on
 every piece of a partition of ``[0, 1]``.
 
-Optionally (``second_test=True``) a provider may offer a second, sufficient test of
-its own, ``second_test(q_a, payload_a, q_b, payload_b, channels, threshold) -> bool
-per channel`` (True: the channel provably keeps a clearance above ``threshold`` on the
-whole piece), tried on the channels Eq. (1) could not close before splitting. It is
-counted apart (``Certificate.second_tests``); ``evaluations`` still counts Eq. (1)
-tests only. With ``second_test=False`` (the default) the engine is exactly Eq. (1).
-
-Optionally a provider may also have ``begin_segment(q_a, q_b)``: the engine then calls
-it once, before any evaluation, and passes every sample's segment parameter,
-``evaluate(q, channels, s)`` with ``q`` computed as ``q_a + s * (q_b - q_a)``, so the
-provider can reuse per-segment quantities (a piece ``[s_0, s_1]`` then moves each joint
-by ``(s_1 - s_0) |q_b - q_a|``) without recovering ``s`` from ``q``. Nothing else changes:
-the same pieces, in the same order, are tested either way.
+The provider's contract, with the optional ``begin_segment`` and ``second_test``, is
+stated once, in :class:`~dvc_pin.certifier.provider.Provider`.
 """
 
 from __future__ import annotations
 
 import enum
 from dataclasses import dataclass
-from typing import Any, Protocol
 
 import numpy as np
 
+from dvc_pin.certifier.provider import Provider
 from dvc_pin.errors import BadParameterError
 
-__all__ = ["Certificate", "Outcome", "Provider", "TreeNode", "Witness", "certify"]
-
-
-class Provider(Protocol):
-    """What the engine needs from a visibility or collision model."""
-
-    n_channels: int
-
-    def channel_name(self, channel: int) -> str:
-        """A human-readable name of one channel (e.g. ``"link_4 / bin_wall_1"``)."""
-        ...
-
-    def evaluate(self, q: np.ndarray, channels: np.ndarray) -> tuple[np.ndarray, Any]:
-        """Clearances of ``channels`` at ``q`` (same order) and a payload for :meth:`bound`."""
-        ...
-
-    def bound(
-        self,
-        q_a: np.ndarray,
-        payload_a: Any,
-        q_b: np.ndarray,
-        payload_b: Any,
-        channels: np.ndarray,
-    ) -> np.ndarray:
-        """Upper bounds ℓ on the travel of each of ``channels`` along ``[q_a, q_b]``."""
-        ...
-
-    # Optional: begin_segment(q_a, q_b), called once before evaluating; with it the
-    # engine calls evaluate(q, channels, s) with each sample's parameter s.
-    # Optional, used only with ``certify(..., second_test=True)``; called right after
-    # :meth:`bound` on the same piece, with the channels Eq. (1) left open:
-    # def second_test(self, q_a, payload_a, q_b, payload_b, channels, threshold) -> bools
+__all__ = ["Certificate", "Outcome", "TreeNode", "Witness", "certify"]
 
 
 class Outcome(str, enum.Enum):
@@ -195,12 +153,16 @@ def certify(
         raise BadParameterError(f"threshold must be a non-negative number [m], got {threshold!r}")
     if int(max_evaluations) < 1:
         raise BadParameterError(f"max_evaluations must be at least 1, got {max_evaluations!r}")
-    extra_test = getattr(provider, "second_test", None) if second_test else None
-    if second_test and extra_test is None:
+    if not isinstance(provider, Provider):
         raise BadParameterError(
-            f"second_test=True needs a provider with a second_test method; "
-            f"{type(provider).__name__} has none"
+            f"provider must be a dvc_pin.certifier.Provider, not {type(provider).__name__}"
         )
+    if second_test and not provider.has_second_test:
+        raise BadParameterError(
+            f"second_test=True needs a provider with a second test; "
+            f"{type(provider).__name__} has none (has_second_test is False)"
+        )
+    extra_test = provider.second_test if second_test else None
     q_a = np.asarray(q_a, dtype=float)
     q_b = np.asarray(q_b, dtype=float)
     dq = q_b - q_a
@@ -238,14 +200,9 @@ def certify(
 
     evaluate = provider.evaluate
     bound = provider.bound
-    begin = getattr(provider, "begin_segment", None)
-    if begin is not None:
-        begin(q_a, q_b)
-        d_a, pay_a = evaluate(q_a, channels, 0.0)
-        d_b, pay_b = evaluate(q_b, channels, 1.0)
-    else:
-        d_a, pay_a = evaluate(q_a, channels)
-        d_b, pay_b = evaluate(q_b, channels)
+    provider.begin_segment(q_a, q_b)
+    d_a, pay_a = evaluate(q_a, channels, 0.0)
+    d_b, pay_b = evaluate(q_b, channels, 1.0)
     samples = 2
     d_a = np.asarray(d_a, dtype=float)
     d_b = np.asarray(d_b, dtype=float)
@@ -298,10 +255,7 @@ def certify(
                 return failed(s0, qa, chans, da, Outcome.CAP)
             return failed(s1, qb, chans, db, Outcome.CAP)
         q_mid = q_a + s_mid * dq
-        if begin is not None:
-            d_mid, p_mid = evaluate(q_mid, chans, s_mid)
-        else:
-            d_mid, p_mid = evaluate(q_mid, chans)
+        d_mid, p_mid = evaluate(q_mid, chans, s_mid)
         samples += 1
         d_mid = asarray(d_mid, dtype=float)
         lowest = min(d_mid.tolist())

@@ -39,7 +39,7 @@ import numpy as np
 import pinocchio as pin
 
 from dvc_pin.errors import BadParameterError, BadTargetError, MissingPackageError
-from dvc_pin.robot import Robot
+from dvc_pin.kinematics import Robot
 
 __all__ = ["Viewer", "frustum_corners", "present"]
 
@@ -146,7 +146,7 @@ class Viewer:
     """A meshcat view of a robot with its scene, camera frustum, target, roadmap and paths.
 
     Args:
-        robot: the :class:`~dvc_pin.robot.Robot` to draw (for a scene, ``scene.robot``).
+        robot: the :class:`~dvc_pin.kinematics.Robot` to draw (for a scene, ``scene.robot``).
         scene: a :class:`~dvc_pin.scene.Scene` (or any object with ``obstacles``, and
             optionally ``camera_frame``, ``tool_frame``), drawn when given.
         camera: the camera model (``corner_directions()``) for :meth:`show_frustum`.
@@ -546,7 +546,7 @@ class Viewer:
         """Draw a roadmap: its vertices' tool positions, and optionally its edges.
 
         Args:
-            roadmap: a :class:`~dvc_pin.roadmap.Roadmap` (``vertices`` (N, nq), and
+            roadmap: a :class:`~dvc_pin.planning.Roadmap` (``vertices`` (N, nq), and
                 ``graph`` with vertex-index nodes, for edges), or an ``(N, nq)`` array.
             edges: also draw each edge as a straight segment between its end points'
                 tool positions (the tool's real path along an edge is curved).

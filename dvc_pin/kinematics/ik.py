@@ -31,7 +31,7 @@ import numpy as np
 import pinocchio as pin
 
 from dvc_pin.errors import BadParameterError, IKError
-from dvc_pin.robot import Robot
+from dvc_pin.kinematics.robot import Robot
 
 __all__ = ["IKResult", "solve_ik"]
 

@@ -72,6 +72,8 @@ import numpy as np
 import pinocchio as pin
 
 from dvc_pin.errors import BadParameterError
+from dvc_pin.kinematics.axes import is_prismatic, local_axis
+from dvc_pin.travel.tent import tent_integral
 
 __all__ = [
     "MotionBounds",
@@ -79,7 +81,6 @@ __all__ = [
     "hop_lengths",
     "path_joints",
     "support_points",
-    "tent_integral",
 ]
 
 
@@ -154,8 +155,8 @@ def hop_lengths(model: pin.Model) -> np.ndarray:
     for m in range(1, model.njoints):
         t = np.asarray(model.jointPlacements[m].translation, dtype=float)
         joint = model.joints[m]
-        if _is_prismatic(joint):
-            axis = _local_axis(model, m)
+        if is_prismatic(joint):
+            axis = local_axis(model, m)
             rotation = model.jointPlacements[m].rotation
             lo = model.lowerPositionLimit[joint.idx_q]
             hi = model.upperPositionLimit[joint.idx_q]
@@ -163,20 +164,6 @@ def hop_lengths(model: pin.Model) -> np.ndarray:
         else:
             hops[m] = np.linalg.norm(t)
     return hops
-
-
-def _is_prismatic(joint) -> bool:
-    return joint.shortname().replace("JointModel", "").startswith("P")
-
-
-def _local_axis(model: pin.Model, j: int) -> np.ndarray:
-    """The joint's axis in its own frame (angular part if revolute, linear if prismatic)."""
-    joint = model.joints[j]
-    jdata = joint.createData()
-    joint.calc(jdata, pin.neutral(model))
-    s = np.asarray(jdata.S).reshape(6)
-    local = s[:3] if _is_prismatic(joint) else s[3:]
-    return local / np.linalg.norm(local)
 
 
 def _ancestors(model: pin.Model, j: int) -> list[int]:
@@ -218,7 +205,7 @@ def _feet_chain(model: pin.Model, revolute: np.ndarray) -> tuple[np.ndarray, np.
         oMi = data.oMi[m]
         parent_point = points[model.parents[m]]
         if revolute[m - 1]:
-            z = oMi.rotation @ _local_axis(model, m)
+            z = oMi.rotation @ local_axis(model, m)
             o = oMi.translation
             foot = o + ((parent_point - o) @ z) * z
             hops[m] = float(np.linalg.norm(foot - parent_point))
@@ -246,21 +233,6 @@ def _tree_hops(model: pin.Model, hops: np.ndarray, k: int, j: int) -> float:
     return total
 
 
-def tent_integral(d_a: np.ndarray, d_b: np.ndarray, slope: np.ndarray) -> np.ndarray:
-    """``∫₀¹ min(d_a + T s, d_b + T (1 − s)) ds`` elementwise, for ``T`` = ``slope`` + 1e-12.
-
-    The two lines meet at ``s* = (d_b − d_a + T) / (2T)``; the integral is
-    ``(d_a + d_b)/2 + (T² − h²)/(4T)`` with ``h = d_b − d_a`` (clipped to ``[−T, T]``,
-    which rounding alone can break and which only enlarges the value). It bounds the
-    integral of any ``T``-Lipschitz function with values ``d_a``, ``d_b`` at the ends
-    (a function Lipschitz with ``slope`` is Lipschitz with the 1e-12 larger ``T`` too;
-    the shift only avoids dividing by zero).
-    """
-    t = slope + 1e-12
-    h = np.minimum(np.maximum(d_b - d_a, -t), t)  # np.clip, without its overhead
-    return 0.5 * (d_a + d_b) + (t * t - h * h) / (4.0 * t)
-
-
 class MotionBounds:
     """Travel bounds ℓ for a list of (moving body, reference body) *directions*.
 
@@ -280,9 +252,9 @@ class MotionBounds:
         n = model.njoints - 1
         self.n = n
         self.idx_q = np.array([model.joints[j].idx_q for j in range(1, model.njoints)])
-        revolute = np.array([not _is_prismatic(model.joints[j]) for j in range(1, model.njoints)])
+        revolute = np.array([not is_prismatic(model.joints[j]) for j in range(1, model.njoints)])
         self.revolute = revolute
-        self.local_axes = np.array([_local_axis(model, j) for j in range(1, model.njoints)])
+        self.local_axes = np.array([local_axis(model, j) for j in range(1, model.njoints)])
         hops = hop_lengths(model)
         self.hops = hops
         G = len(supports)
@@ -376,21 +348,9 @@ class MotionBounds:
     def segment_radii(self, D_a: np.ndarray, D_b: np.ndarray, steps: np.ndarray) -> np.ndarray:
         """``(G, n)`` bounds on ``∫ R_j ds``: ``min(r_j, tent(D_a, D_b, T_j))``."""
         slope = self.slope_matrix @ steps  # (G, n)
-        radius = np.minimum(self.r_independent, tent_integral(D_a, D_b, slope))
-        if self._prismatic.any():
-            radius[:, self._prismatic] = 1.0
-        return radius
-
-    def segment_radii_scaled(
-        self, D_a: np.ndarray, D_b: np.ndarray, slope: np.ndarray, share: float
-    ) -> np.ndarray:
-        """:meth:`segment_radii` on a piece of share ``share`` of a segment whose slopes are ``slope``.
-
-        ``slope = slope_matrix @ |Δq|`` of the whole segment; a piece of it moves each
-        joint by ``share · |Δq_j|``, so its slopes are ``share · slope`` (``T`` is linear
-        in the steps).
-        """
-        radius = np.minimum(self.r_independent, tent_integral(D_a, D_b, slope * share))
+        # + 1e-12: a function Lipschitz with ``slope`` is Lipschitz with the larger value
+        # too, and the tent is then never the L = 0 case (the engine path does the same).
+        radius = np.minimum(self.r_independent, tent_integral(D_a, D_b, slope + 1e-12))
         if self._prismatic.any():
             radius[:, self._prismatic] = 1.0
         return radius

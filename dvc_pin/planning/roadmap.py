@@ -68,7 +68,7 @@ __all__ = [
     "SerialExecutor",
 ]
 
-_FORMAT = "dvc_pin.roadmap/1"
+_FORMAT = "dvc_pin.planning/1"
 _CHUNK = 64  # edges per task: fixed, so chunking never depends on the worker count
 _CHECKER_SETTINGS = (
     "self_collision", "srdf", "padding", "bound", "tolerance", "max_evaluations", "convex_hulls",
@@ -300,7 +300,7 @@ def _sample_poses(robot, scene, rng, n, tool_frame):
     """Tool positions uniform in the volume, random orientations, solved by IK."""
     import pinocchio as pin
 
-    from dvc_pin.ik import solve_ik
+    from dvc_pin.kinematics.ik import solve_ik
 
     if getattr(scene, "sampling_volume", None) is None:
         raise BadParameterError("the 'poses' sampler needs a scene with a sampling_volume")

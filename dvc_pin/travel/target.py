@@ -1,6 +1,6 @@
 """Bounds ℓ(q_a, q_b) on how far a base-fixed target travels in the camera frame.
 
-Notation (held side by side with the paper §III-B and ``bounds.md``): the joints move
+Notation (held side by side with the paper §III-B): the joints move
 linearly, ``q(s) = q_a + s Δq``, ``s`` in [0, 1]. Only the joints that *support* the
 camera frame matter (Pinocchio's ``model.supports`` of the frame's parent joint; e.g.
 the Panda's two finger joints do not move its hand), numbered ``i = 1 … m`` from the
@@ -24,100 +24,36 @@ Two variants, as ``VisibilityChecker(bound=...)`` names them:
   valid in every configuration (depends on the target only);
 - ``"tight"``: :func:`bound_tight`, the smallest of Eq. (4), Eq. (4) with radii
   bounded on the segment, and a second-order bound from the end velocities.
+
+References and fast path: :func:`bound_paper`, :func:`segment_radii` and
+:func:`second_order` are the references, one bound each with its derivation, and
+:func:`bound_tight` combines them. :func:`bound_tight_and_accel` is the fast path the
+checker runs (the same arithmetic in one loop, plus a third-order refinement of ``A``
+from the exact end accelerations); the tests hold it to the references.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 import numpy as np
-import pinocchio as pin
 
-from dvc_pin.errors import BadParameterError
-from dvc_pin.robot import Robot
+from dvc_pin.kinematics.chain import CameraChain
+from dvc_pin.travel.tent import tent_integral
 
 __all__ = [
     "BOUNDS",
-    "CameraChain",
     "bound_paper",
     "bound_tight",
     "bound_tight_and_accel",
-    "camera_chain",
     "clearance_stays_positive",
     "end_acceleration",
     "paper_radii",
     "second_order",
-    "tent_integral",
     "velocity_columns",
 ]
 
 BOUNDS = ("paper", "tight")
-
-
-@dataclass(frozen=True, eq=False)
-class CameraChain:
-    """The joints that move a frame, base to tip, and their constant geometry.
-
-    Attributes:
-        frame: the frame's name; ``frame_id`` its Pinocchio index.
-        joint_ids: Pinocchio joint indices of the supporting joints (base first).
-        q_index: ``(m,)`` their indices in the configuration vector (and in ``v``).
-        revolute: ``(m,)`` True for revolute, False for prismatic.
-        hops: ``(m,)`` ``|jMi[k].translation|``: the distance from joint ``k-1``'s
-            origin to joint ``k``'s origin at ``q_k = 0``, fixed in link ``k-1`` (hops[0]
-            is unused).
-        reach: ``(m,)`` ``max(|lower|, |upper|)`` for a prismatic joint (how far its
-            origin can slide from the ``q = 0`` position), 0 for a revolute one.
-        origins: ``(m, 3)`` joint origins with their own ``q_k = 0``, base frame, at the
-            configuration ``q = 0`` clipped to the limits (axis 1's is valid always).
-        axes: ``(m, 3)`` unit joint axes at that configuration.
-    """
-
-    frame: str
-    frame_id: int
-    joint_ids: tuple[int, ...]
-    q_index: np.ndarray
-    revolute: np.ndarray
-    hops: np.ndarray
-    reach: np.ndarray
-    origins: np.ndarray
-    axes: np.ndarray
-
-    @property
-    def m(self) -> int:
-        """Number of supporting joints."""
-        return len(self.joint_ids)
-
-
-def camera_chain(robot: Robot, frame: str) -> CameraChain:
-    """The :class:`CameraChain` of ``frame`` on ``robot`` (raises ``UnknownFrameError``)."""
-    model = robot.model
-    frame_id = robot.frame_id(frame)
-    parent = model.frames[frame_id].parentJoint
-    joint_ids = tuple(int(j) for j in model.supports[parent] if j > 0)
-    if not joint_ids:
-        raise BadParameterError(f"frame {frame!r} is fixed to the base: no joint moves it")
-    q_index = np.array([model.idx_qs[j] for j in joint_ids], dtype=np.intp)
-    revolute = np.array([robot.revolute[j - 1] for j in joint_ids])
-    hops = np.array([np.linalg.norm(model.jointPlacements[j].translation) for j in joint_ids])
-    lower, upper = robot.lower[q_index], robot.upper[q_index]
-    reach = np.where(revolute, 0.0, np.maximum(np.abs(lower), np.abs(upper)))
-    data = model.createData()
-    q0 = np.clip(np.zeros(robot.nq), robot.lower, robot.upper)
-    pin.forwardKinematics(model, data, q0)
-    origins = np.empty((len(joint_ids), 3))
-    axes = np.empty((len(joint_ids), 3))
-    for k, j in enumerate(joint_ids):
-        oMi = data.oMi[j]
-        subspace = np.asarray(data.joints[j].S).reshape(6)
-        z = oMi.rotation @ (subspace[3:] if revolute[k] else subspace[:3])
-        z /= np.linalg.norm(z)
-        origins[k] = oMi.translation - (0.0 if revolute[k] else q0[q_index[k]]) * z
-        axes[k] = z
-    for arr in (q_index, revolute, hops, reach, origins, axes):
-        arr.setflags(write=False)
-    return CameraChain(frame, frame_id, joint_ids, q_index, revolute, hops, reach, origins, axes)
 
 
 def paper_radii(chain: CameraChain, target) -> tuple[np.ndarray, np.ndarray]:
@@ -187,25 +123,6 @@ def velocity_columns(J: np.ndarray, c: np.ndarray, target: np.ndarray, cols) -> 
     """
     Jc = J[:, cols]
     return Jc[:3] + np.cross(Jc[3:].T, target - c).T
-
-
-def tent_integral(a: float, b: float, lipschitz: float) -> float:
-    """``∫₀¹ min(a + L s, b + L (1 - s)) ds``, the largest integral of a tent.
-
-    It is the largest ``∫ f`` over ``f`` with ``f(0) = a``, ``f(1) = b`` and ``|f'| <= L``.
-
-    Any such ``f`` lies below both lines, which meet at ``s* = (b - a + L) / (2L)``;
-    the integral is ``(a + b)/2 + (L² - h²) / (4L)`` with ``h = b - a``. If rounding
-    makes ``|h| > L``, ``h`` is clipped, which only makes the value larger.
-    """
-    if lipschitz <= 0.0:
-        return 0.5 * (a + b) if a == b else max(a, b)
-    h = b - a
-    if h > lipschitz:
-        h = lipschitz
-    elif h < -lipschitz:
-        h = -lipschitz
-    return 0.5 * (a + b) + 0.25 * (lipschitz - h * h / lipschitz)
 
 
 def second_order(
@@ -310,7 +227,7 @@ def bound_tight(
     X_b: np.ndarray,
     rho_b: list[float],
 ) -> float:
-    """The ``"tight"`` bound: the smallest of three upper bounds on ℓ.
+    """The ``"tight"`` bound, reference implementation: the smallest of three upper bounds on ℓ.
 
     1. Eq. (4) with all-configurations radii (:func:`bound_paper`);
     2. Eq. (4) with radii bounded on this segment (:func:`segment_radii`);
@@ -330,9 +247,13 @@ def bound_tight(
         X_b: the same at the end.
         rho_b: its column norms.
     """
-    return bound_tight_and_accel(
-        dq, revolute, paper_r, chain_bound, X_a, rho_a, X_b, rho_b
-    )[0]
+    dq_abs = np.abs(np.asarray(dq, dtype=float)).tolist()
+    ell_p = bound_paper(np.asarray(paper_r, dtype=float), np.asarray(dq, dtype=float))
+    ell_1, sup = segment_radii(dq_abs, revolute, list(rho_a), list(rho_b), list(chain_bound))
+    speed_a = float(np.linalg.norm(X_a @ dq))
+    speed_b = float(np.linalg.norm(X_b @ dq))
+    ell_2, _ = second_order(dq_abs, revolute, sup, speed_a, speed_b)
+    return min(ell_p, ell_1, ell_2)
 
 
 def bound_tight_and_accel(
@@ -347,7 +268,12 @@ def bound_tight_and_accel(
     accel_a: float | None = None,
     accel_b: float | None = None,
 ) -> tuple[float, float]:
-    """:func:`bound_tight` and a constant ``A >= |dv/ds|`` on the whole segment.
+    """The fast path of :func:`bound_tight`, and a constant ``A >= |dv/ds|`` on the whole segment.
+
+    This is what the checker runs: the arithmetic of the three references
+    (:func:`bound_paper`, :func:`segment_radii`, :func:`second_order`) fused into one pass
+    over the joints, without their calls. ``tests/test_bounds.py`` checks it against
+    :func:`bound_tight` (the reference) on random segments.
 
     Without ``accel_a``/``accel_b``, ``A`` is :func:`second_order`'s. With the exact
     ``|dv/ds|`` at both ends (:func:`end_acceleration`) it is refined one order up:
@@ -389,7 +315,7 @@ def bound_tight_and_accel(
                     h = lip
                 elif h < -lip:
                     h = -lip
-                mean = 0.5 * (ra + rb) + 0.25 * (lip - h * h / lip)
+                mean = 0.5 * (ra + rb) + (lip * lip - h * h) / (4.0 * lip)  # tent_integral
             else:
                 mean = ra if ra > rb else rb
             ell_1 += dqa * (mean if mean < cap else cap)

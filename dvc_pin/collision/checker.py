@@ -9,7 +9,7 @@ check. It has one channel per pair of
   joint (adjacent), nor disabled by the robot's SRDF.
 
 A channel's clearance is coal's distance between the two geometries (through
-Pinocchio's ``GeometryModel``), and its bound ℓ is :mod:`dvc_pin.collision_bounds`'
+Pinocchio's ``GeometryModel``), and its bound ℓ is :mod:`dvc_pin.travel.body`'
 bound on how far any point of the moving geometry can travel relative to the other
 one. The engine recurses per channel: a pair that passed Eq. (1) on a sub-segment is
 not looked at again inside it.
@@ -64,10 +64,10 @@ import coal
 import numpy as np
 import pinocchio as pin
 
-from dvc_pin.certifier import Certificate, Outcome, certify
-from dvc_pin.collision_bounds import MotionBounds, SupportPoints, support_points
+from dvc_pin.certifier import Certificate, Outcome, Provider, certify
 from dvc_pin.errors import BadParameterError
-from dvc_pin.robot import Robot
+from dvc_pin.kinematics import Robot
+from dvc_pin.travel.body import MotionBounds, SupportPoints, support_points
 
 __all__ = ["CollisionChecker", "CollisionResult", "CollisionWitness"]
 
@@ -174,15 +174,24 @@ class _Sample:
         self.exact_s = exact_s
 
 
-class _Provider:
+class _Provider(Provider):
     """The checker seen by the engine (``bound`` is the checker's option name, a string)."""
 
     def __init__(self, checker: CollisionChecker):
         self.n_channels = checker.n_channels
-        self.channel_name = checker.channel_name
-        self.evaluate = checker.evaluate
-        self.bound = checker.travel_bound
-        self.begin_segment = checker._begin
+        self.checker = checker
+
+    def channel_name(self, channel: int) -> str:
+        return self.checker.channel_name(channel)
+
+    def begin_segment(self, q_a: np.ndarray, q_b: np.ndarray) -> None:
+        self.checker._begin(q_a, q_b)
+
+    def evaluate(self, q: np.ndarray, channels: np.ndarray, s: float) -> tuple[np.ndarray, Any]:
+        return self.checker.evaluate(q, channels, s)
+
+    def bound(self, q_a, payload_a, q_b, payload_b, channels: np.ndarray) -> np.ndarray:
+        return self.checker.travel_bound(q_a, payload_a, q_b, payload_b, channels)
 
 
 class CollisionChecker:
@@ -492,7 +501,7 @@ class CollisionChecker:
         """Upper bounds on ``D`` at parameter ``s``: ``min(D(0) + T s, D(1) + T (1 − s))``.
 
         ``R_j`` is ``T``-Lipschitz in ``s`` on the checked segment (see
-        :mod:`dvc_pin.collision_bounds`), so both lines bound it. The 1e-9 in ``s`` and
+        :mod:`dvc_pin.travel.body`), so both lines bound it. The 1e-9 in ``s`` and
         the 1e-10 m cover the rounding of ``s`` recovered from the sample's configuration
         and a configuration off the segment by at most 1e-12 rad (checked in
         :meth:`evaluate`; its radii move by at most ``1e-12 Σ r_m``).
@@ -520,7 +529,7 @@ class CollisionChecker:
         return E
 
     def travel_bound(self, q_a, payload_a, q_b, payload_b, channels: np.ndarray) -> np.ndarray:
-        """ℓ of each of ``channels`` on ``[q_a, q_b]`` (see :mod:`dvc_pin.collision_bounds`).
+        """ℓ of each of ``channels`` on ``[q_a, q_b]`` (see :mod:`dvc_pin.travel.body`).
 
         The config-independent bound comes first. For the pairs it does not clear (and,
         with ``try_tight > 0``, nearly does: ``room > try_tight · ℓ``), the segment bound
@@ -587,7 +596,7 @@ class CollisionChecker:
 
         The same ℓ as the general path with steps ``w |Δq|``: per joint
         ``min(r_j, tent(E_a, E_b, w T))`` with the envelope ``E`` at the piece's ends and
-        ``T`` the segment's slopes (:func:`~dvc_pin.collision_bounds.tent_integral`,
+        ``T`` the segment's slopes (:func:`~dvc_pin.travel.body.tent_integral`,
         written out in place), summed over each direction's joints with weights
         ``w |Δq_j|``; it replaces ℓ of the ``need`` pairs when smaller.
         """

@@ -1,0 +1,78 @@
+"""What a visibility check returns: one segment, or a piecewise-linear path."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from dvc_pin.certifier import Certificate, Outcome, Witness
+
+__all__ = ["PathVisibilityResult", "VisibilityResult"]
+
+
+@dataclass(frozen=True, eq=False)
+class VisibilityResult:
+    """The answer of :meth:`VisibilityChecker.check` for one segment.
+
+    Attributes:
+        visible: True only if the target provably stays strictly inside the frustum
+            (more than ``tolerance`` from its boundary at every sample, Eq. (1) on
+            every piece).
+        evaluations: tests of Eq. (1) (the paper's measure).
+        kinematics_calls: FK (+ Jacobian) evaluations (the real cost).
+        min_clearance: smallest clearance ``d`` seen at a sample [m] (negative: outside).
+        witness: when not visible, where: ``s`` in [0, 1], the configuration ``q``,
+            the clearance there; None when visible.
+        face: the frustum face nearest the target at the witness (e.g. ``"x_min (-320 px)"``).
+        reason: "stays in view", "left the view", "grazes the border within
+            tolerance", "evaluation cap reached (inconclusive)", or "outside at an
+            endpoint" (with "behind the camera" when it is).
+        certificate: the engine's :class:`~dvc_pin.certifier.Certificate` (``tree``
+            filled when ``record=True``).
+        derivative_tests: tests of the optional derivative test (0 when it is off).
+    """
+
+    visible: bool
+    evaluations: int
+    kinematics_calls: int
+    min_clearance: float
+    witness: Witness | None
+    face: str | None
+    reason: str
+    certificate: Certificate
+    derivative_tests: int = 0
+
+    @property
+    def outcome(self) -> Outcome:
+        """The engine's :class:`~dvc_pin.certifier.Outcome`."""
+        return self.certificate.outcome
+
+
+@dataclass(frozen=True, eq=False)
+class PathVisibilityResult:
+    """The answer of :meth:`VisibilityChecker.check_path` for a piecewise-linear path.
+
+    Attributes:
+        visible: True only if every segment is visible.
+        failed_segment: index of the first segment that is not (waypoints
+            ``failed_segment`` → ``failed_segment + 1``), None when visible.
+        segments: the results of the segments checked, in order (the check stops at
+            the first failure).
+        evaluations, kinematics_calls: totals over the checked segments.
+        min_clearance: smallest clearance seen [m].
+        reason: the failing segment's reason, or "stays in view".
+    """
+
+    visible: bool
+    failed_segment: int | None
+    segments: tuple[VisibilityResult, ...]
+    evaluations: int
+    kinematics_calls: int
+    min_clearance: float
+    reason: str
+
+    @property
+    def witness(self) -> Witness | None:
+        """The failing segment's witness (its ``s`` is local to that segment)."""
+        if self.failed_segment is None:
+            return None
+        return self.segments[self.failed_segment].witness
