@@ -20,7 +20,9 @@ import pytest
 from dvc_pin.camera import PinholeCamera
 from dvc_pin.errors import BadParameterError, BadTargetError, ConfigurationError, UnknownFrameError
 from dvc_pin.viz import Viewer, frustum_corners
-from dvc_pin.viz.viewer import _outward
+from dvc_pin.viz.animation import segment_failed
+from dvc_pin.viz.geometry import outward_faces
+from dvc_pin.viz.scene import obstacle_shape
 
 
 @dataclass(frozen=True)
@@ -74,7 +76,7 @@ def test_frustum_depth_must_be_positive():
 
 def test_outward_winding_of_a_tetrahedron():
     vertices = np.array([[0.0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1]])
-    faces = _outward(vertices, [[0, 1, 2], [0, 2, 3], [0, 3, 1], [1, 2, 3]])
+    faces = outward_faces(vertices, [[0, 1, 2], [0, 2, 3], [0, 3, 1], [1, 2, 3]])
     centre = vertices.mean(axis=0)
     for a, b, c in faces:
         normal = np.cross(vertices[b] - vertices[a], vertices[c] - vertices[a])
@@ -168,7 +170,7 @@ def test_animate_path_accepts_result_objects(irb_viewer):
     waypoints = np.zeros((3, 6))
     waypoints[1, 0] = waypoints[2, 0] = 0.1
     waypoints[2, 1] = 0.1
-    failed = Viewer._segment_failed(Path((Result(True), Result(False))), 2)
+    failed = segment_failed(Path((Result(True), Result(False))), 2)
     assert failed.tolist() == [False, True]
     irb_viewer.animate_path(waypoints, [3, 0, 1.5], [Result(True), Result(True)], fps=5)
 
@@ -263,7 +265,7 @@ def test_binpick_html_writes_the_cell_and_path(tmp_path, capsys):
 def test_view_opens_the_page_and_waits_for_enter(irb_viewer, monkeypatch, capsys):
     import webbrowser
 
-    from dvc_pin.viz import present
+    from dvc_pin.cli._present import present
 
     opened = []
     monkeypatch.setattr(webbrowser, "open", lambda url, new=0: opened.append(url))
@@ -285,9 +287,10 @@ def test_viewer_draws_a_scene_with_every_obstacle_kind():
     assert page.count("handle_command_bytearray") > len(scene.obstacles)
 
 
-def test_halfspace_drawn_on_its_plane_for_a_non_unit_normal(irb_viewer):
-    shape, T = irb_viewer._obstacle_shape(
-        Box("slab", "halfspace", {"normal": (0.0, 0.0, 2.0), "offset": 1.0}, pin.SE3.Identity())
+def test_halfspace_drawn_on_its_plane_for_a_non_unit_normal():
+    shape, T = obstacle_shape(
+        Box("slab", "halfspace", {"normal": (0.0, 0.0, 2.0), "offset": 1.0}, pin.SE3.Identity()),
+        floor_half_size=2.0,
     )
     np.testing.assert_allclose(T[:3, 2], [0, 0, 1], atol=1e-12)  # the square's normal
     assert T[2, 3] == pytest.approx(0.5 - 0.003)  # 2 z <= 1: the plane z = 0.5, drawn just below

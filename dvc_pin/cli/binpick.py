@@ -261,7 +261,8 @@ def _figure(points: np.ndarray, waypoints_px, camera, result, path: Path) -> Non
 
 def _meshcat(args: argparse.Namespace, scene, camera, roadmap, result, q_start, target) -> None:
     """``--view`` / ``--html``: the cell, the roadmap's tool positions and the path, animated."""
-    from dvc_pin.viz import Viewer, present
+    from dvc_pin.cli._present import present
+    from dvc_pin.viz import Viewer
 
     viewer = Viewer(scene.robot, scene, camera)
     try:

@@ -136,7 +136,8 @@ def _figures(out: Path, k: int, exp, checker, result, traj, camera) -> list[Path
 
 def _meshcat(args: argparse.Namespace, robot, camera, checker) -> None:
     """``--view`` / ``--html``: the arm, frustum and target along one experiment, animated."""
-    from dvc_pin.viz import Viewer, present
+    from dvc_pin.cli._present import present
+    from dvc_pin.viz import Viewer
 
     exp = paper_experiments()[args.view_experiment - 1]
     result = checker.check(exp.q_start, exp.q_end, exp.target)

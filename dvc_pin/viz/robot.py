@@ -1,0 +1,138 @@
+"""The robot in meshcat: Pinocchio's ``MeshcatVisualizer`` with whole meshes and our colours.
+
+:class:`RobotDrawing` loads the robot's visual or collision geometry under the node
+``robot/``, puts it at a configuration, and answers the kinematic questions the other
+drawings ask (where a frame is, where the geometry is along an animation).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+from typing import Any
+
+import numpy as np
+import pinocchio as pin
+
+from dvc_pin.kinematics import Robot
+from dvc_pin.viz._meshcat import meshcat_modules
+from dvc_pin.viz.style import COLLISION_COLOR, MESH_COLOR, PIN_DEFAULT_MESH_COLOR, hex_color
+
+__all__ = ["GEOMETRIES", "RobotDrawing"]
+
+GEOMETRIES = ("visual", "collision")
+
+
+class RobotDrawing:
+    """A robot drawn in a meshcat visualiser, with its own Pinocchio data.
+
+    Args:
+        vis: the ``meshcat.Visualizer`` to draw in.
+        robot: the robot.
+        geometry: ``"visual"`` or ``"collision"``: which of its geometries is shown.
+    """
+
+    def __init__(self, vis: Any, robot: Robot, geometry: str):
+        from pinocchio.visualize import MeshcatVisualizer
+
+        self.robot = robot
+        self.geometry = geometry
+        self.model = robot.model
+        self.data = robot.model.createData()
+        self.vis = vis
+        self.visualizer = MeshcatVisualizer(robot.model, robot.collision_model, robot.visual_model)
+        self.visualizer.initViewer(viewer=vis, open=False)
+        self.visualizer.loadViewerModel(
+            rootNodeName="robot",
+            collision_color=list(COLLISION_COLOR) if geometry == "collision" else None,
+        )
+        self._replace_mesh_files()
+        self.visualizer.displayCollisions(geometry == "collision")
+        self.visualizer.displayVisuals(geometry == "visual")
+
+    def _replace_mesh_files(self) -> None:
+        """Draw mesh-file geometry from the triangles coal loaded, in one colour per link.
+
+        Meshcat's Collada (.dae) loader drops the parts of multi-material files (the
+        UR arms' joint housings, for one) and ignores a colour given for them; the
+        triangles coal read from the same file (through assimp, node transforms
+        applied) are what the collision check uses, and they draw whole. Geometry with
+        a mesh scale other than 1 keeps Pinocchio's loader (coal's triangles are
+        scaled already, the node transform would scale them twice).
+        """
+        import coal
+        from pinocchio.visualize.meshcat_visualizer import loadMesh
+
+        _, mg = meshcat_modules()
+        viz = self.visualizer
+        models = (
+            (viz.visual_model, pin.GeometryType.VISUAL, None),
+            (viz.collision_model, pin.GeometryType.COLLISION, COLLISION_COLOR),
+        )
+        for gmodel, gtype, override in models:
+            for gobj in gmodel.geometryObjects:
+                if not isinstance(gobj.geometry, coal.BVHModelBase):
+                    continue
+                if not np.allclose(gobj.meshScale, 1.0):
+                    continue
+                color = np.asarray(override if override is not None else gobj.meshColor)
+                if override is None and np.allclose(color, PIN_DEFAULT_MESH_COLOR):
+                    color = np.asarray(MESH_COLOR)
+                material = mg.MeshLambertMaterial(
+                    color=hex_color(color), opacity=float(color[3]), transparent=float(color[3]) < 1.0
+                )
+                node = self.vis[viz.getViewerNodeName(gobj, gtype)]
+                node.set_object(loadMesh(gobj.geometry), material)
+
+    def load_primitive(self, geometry_object: Any) -> Any:
+        """Pinocchio's meshcat shape for a coal primitive (None when it has none)."""
+        return self.visualizer.loadPrimitive(geometry_object)
+
+    def neutral(self) -> np.ndarray:
+        """The configuration of zeros, clipped to the joint limits."""
+        return np.clip(np.zeros(self.robot.nq), self.robot.lower, self.robot.upper)
+
+    def display(self, q: np.ndarray) -> None:
+        """Put the drawn robot at ``q``."""
+        self.visualizer.display(q)
+
+    def frame_pose(self, q: np.ndarray, frame: str) -> pin.SE3:
+        """``T_world_frame`` at ``q``."""
+        pin.framesForwardKinematics(self.model, self.data, q)
+        return pin.SE3(self.data.oMf[self.model.getFrameId(frame)])
+
+    def frame_origins(self, q: np.ndarray) -> np.ndarray:
+        """``(n_frames, 3)`` origins of every frame of the model at ``q`` (world) [m]."""
+        pin.framesForwardKinematics(self.model, self.data, q)
+        return np.array([f.translation for f in self.data.oMf])
+
+    def frame_positions(self, configurations: np.ndarray, frame: str) -> np.ndarray:
+        """``(N, 3)`` positions of ``frame`` at each of ``(N, nq)`` configurations (world) [m]."""
+        frame_id = self.model.getFrameId(frame)
+        out = np.empty((len(configurations), 3))
+        for i, q in enumerate(configurations):
+            pin.framesForwardKinematics(self.model, self.data, q)
+            out[i] = self.data.oMf[frame_id].translation
+        return out
+
+    def poses_along(
+        self, configurations: np.ndarray, frame: str
+    ) -> Iterator[tuple[list[tuple[str, np.ndarray]], pin.SE3]]:
+        """For each configuration, the shown geometry's nodes and poses, and ``T_world_frame``.
+
+        Yields:
+            ``(nodes, T_world_frame)``: ``nodes`` lists ``(meshcat path, (4, 4) pose)``
+            of every object of the shown geometry.
+        """
+        viz, model, data = self.visualizer, self.model, self.data
+        if self.geometry == "visual":
+            gmodel, gdata, gtype = viz.visual_model, viz.visual_data, pin.GeometryType.VISUAL
+        else:
+            gmodel, gdata, gtype = viz.collision_model, viz.collision_data, pin.GeometryType.COLLISION
+        names = [viz.getViewerNodeName(g, gtype) for g in gmodel.geometryObjects]
+        frame_id = model.getFrameId(frame)
+        for q in configurations:
+            pin.forwardKinematics(model, data, q)
+            pin.updateFramePlacements(model, data)
+            pin.updateGeometryPlacements(model, data, gmodel, gdata)
+            nodes = [(name, gdata.oMg[i].homogeneous) for i, name in enumerate(names)]
+            yield nodes, data.oMf[frame_id]
