@@ -62,7 +62,6 @@ def register(subparsers) -> None:
     parser.add_argument(
         "--no-progress", action="store_true", help="no progress bar (it is shown only on a terminal)"
     )
-    # meshcat view (issue 6)
     parser.add_argument("--view", action="store_true",
                         help="show the cell and the path in meshcat (a browser page), wait for Enter")
     parser.add_argument("--html", type=Path, default=None, metavar="OUT.html",

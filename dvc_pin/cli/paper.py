@@ -32,7 +32,6 @@ def register(subparsers) -> None:
                         help="checks per experiment for the timing (default: 20; best is shown)")
     parser.add_argument("--tolerance", type=float, default=1e-6,
                         help="clearance below which a sample counts as leaving [m] (default: 1e-6)")
-    # meshcat view (issue 6)
     parser.add_argument("--view", action="store_true",
                         help="show an experiment in meshcat (a browser page) and wait for Enter")
     parser.add_argument("--html", default=None, metavar="OUT.html",
