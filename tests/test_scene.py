@@ -1,4 +1,4 @@
-"""The scene loader (dvc_pin/scene.py) and the bundled scenes."""
+"""The scene loader (dvc_pin/scene/) and the bundled scenes."""
 
 from __future__ import annotations
 
