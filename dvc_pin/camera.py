@@ -24,6 +24,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from functools import cached_property
+from typing import Any
 
 import numpy as np
 
@@ -32,7 +33,7 @@ from dvc_pin.errors import BadParameterError, BadTargetError
 __all__ = ["Frustum", "PinholeCamera"]
 
 
-def _pair(value, name: str) -> tuple[float, float]:
+def _pair(value: Any, name: str) -> tuple[float, float]:
     try:
         a, b = (float(v) for v in value)
     except (TypeError, ValueError):
@@ -57,7 +58,7 @@ class Frustum:
     offsets: np.ndarray
     names: tuple[str, ...]
 
-    def clearance(self, p_cam) -> float | np.ndarray:
+    def clearance(self, p_cam: Any) -> float | np.ndarray:
         """Signed distance ``d(p) = min_k (n̂_k · p - offsets_k)`` [m].
 
         Positive inside (and then equal to the distance to the frustum's boundary),
@@ -71,12 +72,12 @@ class Frustum:
             return float(d.min())
         return d.min(axis=1)
 
-    def face_distances(self, p_cam) -> np.ndarray:
+    def face_distances(self, p_cam: Any) -> np.ndarray:
         """The signed distance to each face, ``(K,)`` or ``(N, K)`` [m]."""
         p = np.asarray(p_cam, dtype=float)
         return p @ self.normals.T - self.offsets
 
-    def contains(self, p_cam) -> bool | np.ndarray:
+    def contains(self, p_cam: Any) -> bool | np.ndarray:
         """True where the point is strictly inside (clearance > 0)."""
         d = self.clearance(p_cam)
         return d > 0.0
@@ -146,7 +147,7 @@ class PinholeCamera:
         object.__setattr__(self, "margin_px", float(m))
 
     @classmethod
-    def paper(cls, **overrides) -> PinholeCamera:
+    def paper(cls, **overrides: Any) -> PinholeCamera:
         """The camera of the paper's Table I and §V: a 640×480 image, f = 5 mm.
 
         Table I gives ``f = 5 mm``, ``(o_x, o_y) = (0, 0)`` and ``(s_x, s_y) = (100,
@@ -160,7 +161,7 @@ class PinholeCamera:
 
         Keyword overrides (e.g. ``margin_px=5``) replace the matching fields.
         """
-        params = dict(
+        params: dict[str, Any] = dict(
             focal_length_mm=5.0,
             pixels_per_mm=(100.0, 100.0),
             principal_point=(0.0, 0.0),
@@ -182,7 +183,7 @@ class PinholeCamera:
         m = self.margin_px
         return (self.x_range[0] + m, self.x_range[1] - m, self.y_range[0] + m, self.y_range[1] - m)
 
-    def project(self, p_cam) -> np.ndarray:
+    def project(self, p_cam: Any) -> np.ndarray:
         """Image coordinates ``(x_i, y_i)`` [px] of points in the camera frame (Eq. 2–3).
 
         Accepts ``(3,)`` (returns ``(2,)``) or ``(N, 3)`` (returns ``(N, 2)``). Points

@@ -18,6 +18,7 @@ and re-enters). This module is the one place that negation is applied:
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -54,7 +55,7 @@ class PaperExperiment:
     figure: str
 
 
-def _frozen(values) -> np.ndarray:
+def _frozen(values: Any) -> np.ndarray:
     arr = np.array(values, dtype=float)
     arr.setflags(write=False)
     return arr

@@ -8,6 +8,8 @@ display matplotlib falls back to its Agg backend.
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
 from dvc_pin.camera import PinholeCamera
@@ -17,7 +19,7 @@ from dvc_pin.errors import BadParameterError, MissingPackageError
 __all__ = ["find_exits", "plot_bisection_tree", "plot_clearance", "plot_image_trajectory"]
 
 
-def _axes(ax):
+def _axes(ax: Any) -> Any:
     """``ax``, or the Axes of a new figure (pyplot's, so that notebooks show it)."""
     if ax is not None:
         return ax
@@ -62,7 +64,14 @@ def find_exits(points_px: np.ndarray, camera: PinholeCamera) -> np.ndarray:
     return np.array(out).reshape(-1, 2)
 
 
-def plot_image_trajectory(points_px, camera: PinholeCamera, ax=None, *, exits=None, title=None):
+def plot_image_trajectory(
+    points_px: Any,
+    camera: PinholeCamera,
+    ax: Any = None,
+    *,
+    exits: Any = None,
+    title: str | None = None,
+) -> Any:
     """The target's trajectory in the image (the paper's Fig. 4, 6 and 7).
 
     Args:
@@ -116,13 +125,20 @@ def plot_image_trajectory(points_px, camera: PinholeCamera, ax=None, *, exits=No
     return ax
 
 
-def _rectangle(x, y, w, h, **kw):
+def _rectangle(x: float, y: float, w: float, h: float, **kw: Any) -> Any:
     from matplotlib.patches import Rectangle
 
     return Rectangle((x, y), w, h, **kw)
 
 
-def plot_clearance(s, clearance, ax=None, *, tolerance=None, title=None):
+def plot_clearance(
+    s: Any,
+    clearance: Any,
+    ax: Any = None,
+    *,
+    tolerance: float | None = None,
+    title: str | None = None,
+) -> Any:
     """The clearance ``d(s)`` along the motion, in millimetres.
 
     Args:
@@ -157,7 +173,7 @@ def plot_clearance(s, clearance, ax=None, *, tolerance=None, title=None):
     return ax
 
 
-def plot_bisection_tree(certificate: Certificate, ax=None, *, title=None):
+def plot_bisection_tree(certificate: Certificate, ax: Any = None, *, title: str | None = None) -> Any:
     """The sub-segments the bisection tested, one row per depth.
 
     Green: every channel passed Eq. (1) there (a leaf); orange: split further; a red

@@ -18,7 +18,7 @@ import numpy as np
 from dvc_pin.errors import ConfigurationError
 
 
-def register(subparsers) -> None:
+def register(subparsers: argparse._SubParsersAction) -> None:
     """Add the ``check-collision`` subcommand."""
     parser = subparsers.add_parser(
         "check-collision",
@@ -105,7 +105,7 @@ def run(args: argparse.Namespace) -> int:
         )
         if result.collision_free:
             print(f"smallest clearance seen: {result.certificate.min_clearance:.6f} m")
-        else:
+        elif w is not None:
             np.set_printoptions(precision=5, suppress=True)
             print(f"where: s = {w.s:.6f}, pair {w.pair[0]} / {w.pair[1]}, clearance {w.clearance:.6f} m")
             print(f"  q = {w.q}")

@@ -16,12 +16,12 @@ from pathlib import Path
 import numpy as np
 
 from dvc_pin.camera import PinholeCamera
-from dvc_pin.kinematics import load_robot
-from dvc_pin.paper import paper_experiments
-from dvc_pin.visibility import VisibilityChecker
+from dvc_pin.kinematics import Robot, load_robot
+from dvc_pin.paper import PaperExperiment, paper_experiments
+from dvc_pin.visibility import VisibilityChecker, VisibilityResult
 
 
-def register(subparsers) -> None:
+def register(subparsers: argparse._SubParsersAction) -> None:
     """Add the ``paper`` subcommand."""
     parser = subparsers.add_parser(
         "paper", help="reproduce the paper's visibility experiments 1-3 and their figures"
@@ -41,7 +41,7 @@ def register(subparsers) -> None:
     parser.set_defaults(func=run)
 
 
-def _best_time(checker: VisibilityChecker, exp, repeat: int) -> float:
+def _best_time(checker: VisibilityChecker, exp: PaperExperiment, repeat: int) -> float:
     best = np.inf
     for _ in range(max(1, repeat)):
         t0 = time.perf_counter()
@@ -97,7 +97,15 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
-def _figures(out: Path, k: int, exp, checker, result, traj, camera) -> list[Path]:
+def _figures(
+    out: Path,
+    k: int,
+    exp: PaperExperiment,
+    checker: VisibilityChecker,
+    result: VisibilityResult,
+    traj: np.ndarray,
+    camera: PinholeCamera,
+) -> list[Path]:
     from matplotlib.figure import Figure
 
     from dvc_pin.plots import plot_bisection_tree, plot_clearance, plot_image_trajectory
@@ -133,7 +141,9 @@ def _figures(out: Path, k: int, exp, checker, result, traj, camera) -> list[Path
     return paths
 
 
-def _meshcat(args: argparse.Namespace, robot, camera, checker) -> None:
+def _meshcat(
+    args: argparse.Namespace, robot: Robot, camera: PinholeCamera, checker: VisibilityChecker
+) -> None:
     """``--view`` / ``--html``: the arm, frustum and target along one experiment, animated."""
     from dvc_pin.cli._present import present
     from dvc_pin.viz import Viewer

@@ -9,7 +9,7 @@ import numpy as np
 from dvc_pin.kinematics import known_robots, load_robot
 
 
-def register(subparsers) -> None:
+def register(subparsers: argparse._SubParsersAction) -> None:
     """Add the ``robots`` subcommand."""
     parser = subparsers.add_parser(
         "robots", help="list the robots that can be loaded, or describe one"
