@@ -20,8 +20,16 @@ import pytest
 from dvc_pin.camera import PinholeCamera
 from dvc_pin.errors import BadParameterError, BadTargetError, ConfigurationError, UnknownFrameError
 from dvc_pin.viz import Viewer, frustum_corners
-from dvc_pin.viz.animation import segment_failed
-from dvc_pin.viz.geometry import outward_faces
+from dvc_pin.viz.animation import interpolate, segment_failed
+from dvc_pin.viz.geometry import (
+    floor_grid_segments,
+    frustum_depth,
+    frustum_pyramid,
+    halfspace_square_pose,
+    outward_faces,
+    pose_x_towards,
+    viewpoint,
+)
 from dvc_pin.viz.scene import obstacle_shape
 
 
@@ -81,6 +89,83 @@ def test_outward_winding_of_a_tetrahedron():
     for a, b, c in faces:
         normal = np.cross(vertices[b] - vertices[a], vertices[c] - vertices[a])
         assert normal @ (vertices[a] - centre) > 0
+
+
+def test_frustum_pyramid_is_closed_and_wound_outwards():
+    corners = frustum_corners(PinholeCamera.paper(), 1.5)
+    vertices, faces, edges = frustum_pyramid(corners)
+    np.testing.assert_allclose(vertices[0], 0.0)
+    assert faces.shape == (6, 3) and edges.shape == (16, 3)
+    centre = vertices.mean(axis=0)
+    for a, b, c in faces:
+        assert np.cross(vertices[b] - vertices[a], vertices[c] - vertices[a]) @ (vertices[a] - centre) > 0
+    # every edge of the closed surface is shared by exactly two triangles
+    sides = [tuple(sorted(e)) for f in faces for e in ((f[0], f[1]), (f[1], f[2]), (f[2], f[0]))]
+    assert all(sides.count(e) == 2 for e in sides)
+
+
+@pytest.mark.parametrize("point", [(1.0, 2.0, 3.0), (0.0, 0.0, -2.0), (0.1, 0.0, 5.0), (-3.0, 0.2, 0.0)])
+def test_pose_x_towards_points_its_x_axis_at_the_point(point):
+    origin = np.array([0.3, -0.2, 0.5])
+    T, length = pose_x_towards(origin, np.asarray(point))
+    R = T[:3, :3]
+    np.testing.assert_allclose(R.T @ R, np.eye(3), atol=1e-12)
+    assert np.linalg.det(R) == pytest.approx(1.0)
+    assert length == pytest.approx(np.linalg.norm(np.asarray(point) - origin))
+    np.testing.assert_allclose(T[:3, 3] + length * R[:, 0], point, atol=1e-12)
+    T0, zero = pose_x_towards(origin, origin)
+    assert zero == 0.0 and np.allclose(T0[:3, :3], np.eye(3))
+
+
+def test_halfspace_square_lies_just_inside_the_plane():
+    normal, offset = np.array([1.0, -2.0, 2.0]), 1.5  # |n| = 3: the plane n·x/3 = 0.5
+    T = halfspace_square_pose(normal, offset, below=0.01)
+    np.testing.assert_allclose(T[:3, 2], normal / 3.0, atol=1e-12)
+    assert (normal / 3.0) @ T[:3, 3] == pytest.approx(0.5 - 0.01)
+    np.testing.assert_allclose(T[:3, :3].T @ T[:3, :3], np.eye(3), atol=1e-12)
+
+
+def test_floor_grid_is_cut_into_cells_on_z_zero():
+    points = floor_grid_segments(1.2, 0.5)  # rounded out to [-1.5, 1.5]: 7 lines each way
+    assert points.shape == (2 * 2 * 7 * 6, 3)
+    np.testing.assert_allclose(points[:, 2], 0.0)
+    assert np.abs(points[:, :2]).max() == pytest.approx(1.5)
+    np.testing.assert_allclose(np.linalg.norm(points[1::2] - points[::2], axis=1), 0.5)
+
+
+def test_frustum_depth_reaches_just_past_the_target():
+    assert frustum_depth(2.0, None) == pytest.approx(2.1)
+    assert frustum_depth(0.5, None) == pytest.approx(0.55)
+    assert frustum_depth(2.0, 2.05) == pytest.approx(2.05)
+    assert frustum_depth(None, 3.0) == 3.0 and frustum_depth(-1.0, 3.0) == 3.0
+    assert frustum_depth(None, None) == 1.0 and frustum_depth(None, float("inf")) == 1.0
+
+
+def test_viewpoint_sees_every_point_within_the_field_of_view():
+    points = np.random.default_rng(4).uniform(-1.0, 2.0, size=(50, 3))
+    centre, position = viewpoint(points, np.array([0.55, -1.0, 0.5]), 1.1, fov_deg=75.0)
+    axis = (centre - position) / np.linalg.norm(centre - position)
+    rays = points - position
+    angles = np.arccos(np.clip(rays @ axis / np.linalg.norm(rays, axis=1), -1.0, 1.0))
+    assert np.degrees(angles).max() < 75.0 / 2
+
+
+def test_interpolate_samples_each_segment_and_ends_on_the_last_waypoint():
+    waypoints = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 2.0]])
+    qs, segment = interpolate(waypoints, 4)
+    assert qs.shape == (9, 2) and segment.tolist() == [0, 0, 0, 0, 1, 1, 1, 1, 1]
+    np.testing.assert_allclose(qs[[0, 4, 8]], waypoints)
+    np.testing.assert_allclose(qs[2], [0.5, 0.0])
+
+
+def test_pure_helpers_load_no_meshcat():
+    code = (
+        "import json, sys\n"
+        "import dvc_pin.viz.geometry, dvc_pin.viz.animation\n"
+        "print(json.dumps([m for m in sys.modules if m.startswith('meshcat')]))"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert json.loads(out.stdout.strip().splitlines()[-1]) == []
 
 
 # ---------------------------------------------------------------- the viewer
