@@ -62,7 +62,6 @@ def register(subparsers) -> None:
     parser.add_argument(
         "--no-progress", action="store_true", help="no progress bar (it is shown only on a terminal)"
     )
-    # meshcat view (issue 6)
     parser.add_argument("--view", action="store_true",
                         help="show the cell and the path in meshcat (a browser page), wait for Enter")
     parser.add_argument("--html", type=Path, default=None, metavar="OUT.html",
@@ -261,7 +260,8 @@ def _figure(points: np.ndarray, waypoints_px, camera, result, path: Path) -> Non
 
 def _meshcat(args: argparse.Namespace, scene, camera, roadmap, result, q_start, target) -> None:
     """``--view`` / ``--html``: the cell, the roadmap's tool positions and the path, animated."""
-    from dvc_pin.viz import Viewer, present
+    from dvc_pin.cli._present import present
+    from dvc_pin.viz import Viewer
 
     viewer = Viewer(scene.robot, scene, camera)
     try:

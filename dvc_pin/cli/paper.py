@@ -16,12 +16,12 @@ from pathlib import Path
 import numpy as np
 
 from dvc_pin.camera import PinholeCamera
-from dvc_pin.kinematics import load_robot
-from dvc_pin.paper import paper_experiments
-from dvc_pin.visibility import VisibilityChecker
+from dvc_pin.kinematics import Robot, load_robot
+from dvc_pin.paper import PaperExperiment, paper_experiments
+from dvc_pin.visibility import VisibilityChecker, VisibilityResult
 
 
-def register(subparsers) -> None:
+def register(subparsers: argparse._SubParsersAction) -> None:
     """Add the ``paper`` subcommand."""
     parser = subparsers.add_parser(
         "paper", help="reproduce the paper's visibility experiments 1-3 and their figures"
@@ -32,7 +32,6 @@ def register(subparsers) -> None:
                         help="checks per experiment for the timing (default: 20; best is shown)")
     parser.add_argument("--tolerance", type=float, default=1e-6,
                         help="clearance below which a sample counts as leaving [m] (default: 1e-6)")
-    # meshcat view (issue 6)
     parser.add_argument("--view", action="store_true",
                         help="show an experiment in meshcat (a browser page) and wait for Enter")
     parser.add_argument("--html", default=None, metavar="OUT.html",
@@ -42,7 +41,7 @@ def register(subparsers) -> None:
     parser.set_defaults(func=run)
 
 
-def _best_time(checker: VisibilityChecker, exp, repeat: int) -> float:
+def _best_time(checker: VisibilityChecker, exp: PaperExperiment, repeat: int) -> float:
     best = np.inf
     for _ in range(max(1, repeat)):
         t0 = time.perf_counter()
@@ -98,7 +97,15 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
-def _figures(out: Path, k: int, exp, checker, result, traj, camera) -> list[Path]:
+def _figures(
+    out: Path,
+    k: int,
+    exp: PaperExperiment,
+    checker: VisibilityChecker,
+    result: VisibilityResult,
+    traj: np.ndarray,
+    camera: PinholeCamera,
+) -> list[Path]:
     from matplotlib.figure import Figure
 
     from dvc_pin.plots import plot_bisection_tree, plot_clearance, plot_image_trajectory
@@ -134,9 +141,12 @@ def _figures(out: Path, k: int, exp, checker, result, traj, camera) -> list[Path
     return paths
 
 
-def _meshcat(args: argparse.Namespace, robot, camera, checker) -> None:
+def _meshcat(
+    args: argparse.Namespace, robot: Robot, camera: PinholeCamera, checker: VisibilityChecker
+) -> None:
     """``--view`` / ``--html``: the arm, frustum and target along one experiment, animated."""
-    from dvc_pin.viz import Viewer, present
+    from dvc_pin.cli._present import present
+    from dvc_pin.viz import Viewer
 
     exp = paper_experiments()[args.view_experiment - 1]
     result = checker.check(exp.q_start, exp.q_end, exp.target)
