@@ -344,7 +344,7 @@ def bound_tight_and_accel(
         if alt < sup_speed:
             sup_speed = alt
     accel = omega * sup_speed + big_b
-    if accel_a is not None:
+    if accel_a is not None and accel_b is not None:
         third = 0.5 * (accel_a + accel_b + u2 + omega2 * sup_speed + omega * big_b)
         if third < accel:
             accel = third

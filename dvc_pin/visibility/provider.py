@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pinocchio as pin
@@ -54,8 +54,10 @@ class FrustumProvider(Provider):
         self.faces = checker.derivative_test
         self.has_second_test = checker.derivative_test
         self.calls = 0
-        self._accel = (None, None, 0.0)
-        self.direction = None
+        self._accel: tuple[Any, Any, float] = (None, None, 0.0)
+        self.direction: np.ndarray | None = None
+        self._pivot = 0
+        self._pivot_inv = 0.0
 
     def set_direction(self, dq: np.ndarray) -> None:
         """Set the whole segment's joint displacement.
