@@ -38,6 +38,7 @@ class _Discrete:
     evaluations: int = 0
     distance_queries: int = 0
     reason: str = ""
+    certificate: object = None  # not certified: no certificate
 
 
 def _steps(q_a, q_b):

@@ -21,7 +21,7 @@ from dvc_pin.errors import (
     RoadmapFileError,
 )
 from dvc_pin.planning import BuildStats, PlanResult, Roadmap
-from dvc_pin.planning.roadmap import _checker_settings
+from dvc_pin.planning.storage import checker_settings
 
 
 # ----------------------------------------------------------- pure graph logic (doubles)
@@ -32,6 +32,7 @@ class _Verdict:
     evaluations: int = 1
     distance_queries: int = 1
     reason: str = ""
+    certificate: object = None  # no certificate: the roadmap stores its clearance as nan
 
 
 class _FreeSpace:
@@ -74,7 +75,7 @@ def _hand_built(robot, vertices, edges):
     stats = BuildStats(len(vertices), len(vertices), 0, 0, len(edges), len(edges), 0, 0,
                        0.0, 0.0, 0.0, 0.0, 0, False)
     params = {"n_vertices": len(vertices), "k_neighbours": 2, "lazy": False,
-              "checker": _checker_settings(_FreeSpace())}
+              "checker": checker_settings(_FreeSpace())}
     return Roadmap(robot, None, _FreeSpace(), vertices, graph, stats, params)
 
 
@@ -181,7 +182,7 @@ def test_interrupted_save_keeps_the_previous_file(irb6600, tmp_path, monkeypatch
     def crash(*args, **kwargs):
         raise KeyboardInterrupt
 
-    monkeypatch.setattr("dvc_pin.planning.roadmap.os.replace", crash)
+    monkeypatch.setattr("dvc_pin.planning.storage.os.replace", crash)
     roadmap.graph.add_edge(0, 1, weight=1.0, certified=True, evaluations=0,
                            distance_queries=0, min_clearance=1.0)
     with pytest.raises(KeyboardInterrupt):

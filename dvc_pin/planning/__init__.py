@@ -1,12 +1,25 @@
-"""Planning: a PRM of certified collision-free edges, queried for target visibility (§IV)."""
+"""Planning: a PRM of certified collision-free edges, queried for target visibility (§IV).
 
-from dvc_pin.planning.roadmap import (
-    BuildStats,
-    EdgeCollision,
-    EdgeVerdict,
-    PlanResult,
-    Roadmap,
-    SerialExecutor,
-)
+- :mod:`.roadmap`: :class:`Roadmap` (build, save/load, plan, commit of lazy edges);
+- :mod:`.query`: :class:`Query`, one query searched on an overlay of the graph;
+- :mod:`.results`: :class:`BuildStats`, :class:`PlanResult`, :class:`EdgeVerdict`,
+  :class:`EdgeCollision`;
+- :mod:`.protocols`: what the planner needs of checkers and samplers;
+- :mod:`.samplers`, :mod:`.graph`, :mod:`.parallel`, :mod:`.storage`, :mod:`.sync`:
+  vertices, edges, edge certification on workers, files, the graph's lock.
+"""
 
-__all__ = ["BuildStats", "EdgeCollision", "EdgeVerdict", "PlanResult", "Roadmap", "SerialExecutor"]
+from dvc_pin.planning.parallel import SerialExecutor
+from dvc_pin.planning.query import Query
+from dvc_pin.planning.results import BuildStats, EdgeCollision, EdgeVerdict, PlanResult
+from dvc_pin.planning.roadmap import Roadmap
+
+__all__ = [
+    "BuildStats",
+    "EdgeCollision",
+    "EdgeVerdict",
+    "PlanResult",
+    "Query",
+    "Roadmap",
+    "SerialExecutor",
+]

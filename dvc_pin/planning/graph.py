@@ -1,0 +1,120 @@
+"""The roadmap's graph: candidate edges, the networkx graph of kept edges, its arrays.
+
+Nodes are vertex ids ``0..N-1`` (rows of the vertex array). Each edge carries
+``weight`` (‖v_i − v_j‖), ``certified`` (False only for a lazy edge not yet checked),
+and its collision certificate's ``evaluations``, ``distance_queries`` and
+``min_clearance`` [m] (nan when unknown).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+
+import networkx as nx
+import numpy as np
+from scipy.spatial import cKDTree
+
+from dvc_pin.planning.protocols import SegmentCollision, min_clearance
+
+__all__ = [
+    "candidate_pairs",
+    "edge_graph",
+    "graph_from_arrays",
+    "graph_to_arrays",
+    "settle_lazy_edges",
+    "unchecked_verdicts",
+]
+
+
+def candidate_pairs(vertices: np.ndarray, k_neighbours: int) -> np.ndarray:
+    """Unique undirected pairs ``(i < j)`` of k-nearest neighbours, sorted lexicographically."""
+    n = len(vertices)
+    k = min(k_neighbours, n - 1)
+    _, idx = cKDTree(vertices).query(vertices, k=k + 1)
+    rows = np.repeat(np.arange(n), k + 1)
+    cols = idx.reshape(-1)
+    mask = (cols != rows) & (cols < n)
+    pairs = np.stack([np.minimum(rows, cols), np.maximum(rows, cols)], axis=1)[mask]
+    return np.unique(pairs, axis=0)
+
+
+def unchecked_verdicts(n_edges: int) -> np.ndarray:
+    """Verdict rows for edges left to be checked on first use (lazy): kept, no figures."""
+    verdicts = np.zeros((n_edges, 4))
+    verdicts[:, 0] = 1.0
+    verdicts[:, 3] = np.nan
+    return verdicts
+
+
+def edge_graph(
+    n_vertices: int, pairs: np.ndarray, weights: np.ndarray, verdicts: np.ndarray, *, certified: bool
+) -> nx.Graph:
+    """The graph of the candidate edges whose verdict row says kept, in ``pairs`` order.
+
+    Args:
+        n_vertices: nodes ``0..n_vertices-1``.
+        pairs: ``(E, 2)`` candidate edges.
+        weights: ``(E,)`` their lengths.
+        verdicts: ``(E, 4)`` rows (kept as 0/1, evaluations, distance queries, min clearance),
+            as :func:`dvc_pin.planning.parallel.certify_edges` returns them.
+        certified: whether the kept edges are certified (False for a lazy roadmap).
+    """
+    graph = nx.Graph()
+    graph.add_nodes_from(range(n_vertices))
+    keep = verdicts[:, 0] > 0.5
+    for (i, j), w, row in zip(pairs[keep], weights[keep], verdicts[keep], strict=True):
+        graph.add_edge(
+            int(i), int(j), weight=float(w), certified=certified,
+            evaluations=int(row[1]), distance_queries=int(row[2]), min_clearance=float(row[3]),
+        )
+    return graph
+
+
+def graph_to_arrays(vertices: np.ndarray, graph: nx.Graph) -> dict[str, np.ndarray]:
+    """The vertices and the edges (sorted, ``u < v``) with their attributes, as arrays."""
+    edges = sorted((min(u, v), max(u, v), d) for u, v, d in graph.edges(data=True))
+    return {
+        "vertices": np.ascontiguousarray(vertices, dtype="<f8"),
+        "edges": np.array([(u, v) for u, v, _ in edges], dtype="<i8").reshape(-1, 2),
+        "weights": np.array([d["weight"] for *_, d in edges], dtype="<f8"),
+        "certified": np.array([d["certified"] for *_, d in edges], dtype=bool),
+        "evaluations": np.array([d["evaluations"] for *_, d in edges], dtype="<i8"),
+        "distance_queries": np.array([d["distance_queries"] for *_, d in edges], dtype="<i8"),
+        "min_clearance": np.array([d["min_clearance"] for *_, d in edges], dtype="<f8"),
+    }
+
+
+def graph_from_arrays(arrays: dict[str, np.ndarray]) -> nx.Graph:
+    """The graph :func:`graph_to_arrays` wrote: nodes ``0..N-1``, edges in file order."""
+    graph = nx.Graph()
+    graph.add_nodes_from(range(len(arrays["vertices"])))
+    for (u, v), w, c, e, dq, mc in zip(
+        arrays["edges"], arrays["weights"], arrays["certified"], arrays["evaluations"],
+        arrays["distance_queries"], arrays["min_clearance"], strict=True,
+    ):
+        graph.add_edge(
+            int(u), int(v), weight=float(w), certified=bool(c), evaluations=int(e),
+            distance_queries=int(dq), min_clearance=float(mc),
+        )
+    return graph
+
+
+def settle_lazy_edges(graph: nx.Graph, verdicts: Mapping[tuple[int, int], SegmentCollision]) -> None:
+    """Mark unchecked edges certified, or remove them, by their collision verdicts.
+
+    Only edges of ``graph`` with ``certified`` False are touched (see
+    :meth:`~dvc_pin.planning.Roadmap.commit_lazy_edges`, which holds the lock).
+    """
+    for (u, v), verdict in verdicts.items():
+        if u < 0 or v < 0 or not graph.has_edge(u, v):
+            continue
+        data = graph.edges[u, v]
+        if data["certified"]:
+            continue
+        if verdict.collision_free:
+            data["certified"] = True
+            data["evaluations"] = int(verdict.evaluations)
+            data["distance_queries"] = int(verdict.distance_queries)
+            data["min_clearance"] = min_clearance(verdict)
+        else:
+            graph.remove_edge(u, v)  # LazyPRM: a colliding edge leaves the roadmap
