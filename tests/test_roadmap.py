@@ -142,6 +142,80 @@ def test_paper_scheme_appends_the_replanned_path(irb6600):
     assert result.n_trajectories == 3
 
 
+def test_a_query_reads_the_roadmap_and_commit_settles_only_unchecked_edges(irb6600):
+    from dvc_pin.planning import Query
+
+    # the detour of the test above, with its edge A-C left unchecked (lazy)
+    e = np.eye(6)
+    q_s, q_g = np.zeros(6), 1.0 * e[0]
+    q_a, q_c = 0.3 * e[0], 0.6 * e[0] + 0.3 * e[2]
+    roadmap = _hand_built(irb6600, [q_a, q_c, -0.9 * e[0] + 1.5 * e[1]], [(0, 1)])
+    roadmap.graph.edges[0, 1]["certified"] = False
+    roadmap.graph.edges[0, 1]["min_clearance"] = float("nan")
+    before = sorted(roadmap.graph.edges(data=True))
+    query = Query(roadmap, q_s, q_g, np.array([3.0, 0.0, 1.5]),
+                  _Blindfold(roadmap.vertices, [(q_a, q_g)]), replan="paper", k_connect=2)
+    result = query.run()
+    assert result.success and result.nodes == (Roadmap.START, 0, 1, Roadmap.GOAL)
+    assert query.run() is result  # a query runs once
+    assert [v.kind for v in result.checked].count("collision") == 1  # A-C, on first use
+    assert set(roadmap.graph.nodes) == {0, 1, 2}
+    assert repr(sorted(roadmap.graph.edges(data=True))) == repr(before)  # read only
+    assert set(query.lazy_verdicts) == {(0, 1)}
+    roadmap.commit_lazy_edges(query.lazy_verdicts)
+    edge = roadmap.graph.edges[0, 1]
+    assert edge["certified"] and edge["evaluations"] == 1 and edge["distance_queries"] == 1
+    # a commit never changes a verdict: a certified edge stays, a missing one stays out
+    roadmap.commit_lazy_edges({(0, 1): _Verdict(collision_free=False), (0, 2): _Verdict()})
+    assert roadmap.graph.edges[0, 1]["certified"] and not roadmap.graph.has_edge(0, 2)
+    # an unchecked edge refuted by a verdict leaves the roadmap (LazyPRM)
+    roadmap.graph.add_edge(1, 2, weight=1.0, certified=False, evaluations=0,
+                           distance_queries=0, min_clearance=float("nan"))
+    roadmap.commit_lazy_edges({(1, 2): _Verdict(collision_free=False)})
+    assert not roadmap.graph.has_edge(1, 2)
+
+
+def test_a_commit_waits_for_the_queries_running(irb6600):
+    import threading
+
+    roadmap, q_s, q_g, *_ = _dead_end_case(irb6600)
+    roadmap.graph.add_edge(0, 1, weight=0.6, certified=False, evaluations=0,
+                           distance_queries=0, min_clearance=float("nan"))
+    inside, release = threading.Event(), threading.Event()
+
+    class _Slow(_Blindfold):  # a visibility double that holds the query inside its search
+        def check(self, q_a, q_b, target):
+            inside.set()
+            release.wait(10)
+            return super().check(q_a, q_b, target)
+
+    results = []
+    planner = threading.Thread(target=lambda: results.append(roadmap.plan(
+        q_s, q_g, np.array([3.0, 0.0, 1.5]), _Slow(roadmap.vertices, []), k_connect=2)))
+    planner.start()
+    assert inside.wait(10)
+    committer = threading.Thread(target=roadmap.commit_lazy_edges,
+                                 args=({(0, 1): _Verdict(collision_free=False)},))
+    committer.start()
+    committer.join(0.3)
+    assert committer.is_alive() and roadmap.graph.has_edge(0, 1)  # waits for the query
+    release.set()
+    planner.join(10)
+    committer.join(10)
+    assert results[0].success and not roadmap.graph.has_edge(0, 1)
+
+
+def test_a_roadmap_pickles_and_plans_again(irb6600):
+    import pickle
+
+    roadmap, q_s, q_g, *_ = _dead_end_case(irb6600)
+    again = pickle.loads(pickle.dumps(roadmap))
+    target = np.array([3.0, 0.0, 1.5])
+    a = roadmap.plan(q_s, q_g, target, _Blindfold(roadmap.vertices, []), k_connect=2)
+    b = again.plan(q_s, q_g, target, _Blindfold(again.vertices, []), k_connect=2)
+    assert a.success and a.nodes == b.nodes and a.checked == b.checked
+
+
 def test_plan_rejects_bad_arguments(irb6600):
     roadmap, q_s, q_g, *_ = _dead_end_case(irb6600)
     vis = _Blindfold(roadmap.vertices, [])
@@ -444,3 +518,87 @@ def test_other_samplers_and_bad_build_arguments(cell):
         Roadmap.build(robot, scene, collision, n_vertices=10, k_neighbours=0)
     with pytest.raises(BadParameterError, match="valid vertices"):
         Roadmap.build(robot, scene, collision, n_vertices=10, max_samples=50, progress=False)
+
+
+# ----------------------------------------------------------- queries from several threads
+def _queries(roadmap, cell):
+    """The bin query both ways, and two pairs of vertices that see the target; both schemes."""
+    seeing = [q for q in roadmap.vertices if cell["visibility"].is_visible(q, cell["target"])]
+    ends = [(cell["q_start"], cell["q_goal"]), (cell["q_goal"], cell["q_start"]),
+            (seeing[0], seeing[-1]), (seeing[1], cell["q_goal"])]
+    return [(a, b, replan) for a, b in ends for replan in ("paper", "restart")]
+
+
+def _outcome(result):
+    """Everything a result says, but timings and the checkers' full result objects."""
+    return (result.success, result.nodes, result.dijkstra_calls, result.edges_rejected,
+            result.checked, result.reason, result.waypoints.tobytes(),
+            tuple((c.collision_free, c.evaluations, c.distance_queries, c.when)
+                  for c in result.edge_collision),
+            tuple((v.visible, v.evaluations, v.reason) for v in result.edge_visibility))
+
+
+def _edges(roadmap):
+    return sorted(roadmap.graph.edges(data=True))
+
+
+def test_threads_planning_on_one_eager_roadmap_get_the_serial_results(eager, cell):
+    from concurrent.futures import ThreadPoolExecutor
+
+    queries = _queries(eager, cell)
+    before = _edges(eager)
+
+    def plan(query):
+        q_a, q_b, replan = query
+        return eager.plan(q_a, q_b, cell["target"], cell["visibility"], replan=replan)
+
+    serial = [_outcome(plan(query)) for query in queries]
+    assert any(outcome[0] for outcome in serial) and not all(outcome[0] for outcome in serial)
+    with ThreadPoolExecutor(max_workers=4) as pool:
+        threaded = [_outcome(r) for r in pool.map(plan, queries * 2)]
+    assert threaded == serial * 2
+    assert _edges(eager) == before  # a query on an eager roadmap changes nothing
+    assert set(eager.graph.nodes) == set(range(len(eager.vertices)))
+
+
+def test_threads_planning_on_one_lazy_roadmap_return_only_certified_edges(cell):
+    import threading
+
+    roadmap = Roadmap.build(cell["robot"], cell["scene"], cell["collision"], n_vertices=150,
+                            k_neighbours=15, seed=0, lazy=True, progress=False)
+    queries = _queries(roadmap, cell)
+    before = {frozenset((u, v)) for u, v in roadmap.graph.edges()}
+    results, errors = [], []
+    start = threading.Barrier(4)
+
+    def worker(mine):
+        start.wait()
+        for q_a, q_b, replan in mine:
+            try:
+                results.append(roadmap.plan(q_a, q_b, cell["target"], cell["visibility"],
+                                            replan=replan))
+            except BaseException as exc:  # noqa: BLE001 - reported below
+                errors.append(exc)
+
+    threads = [threading.Thread(target=worker, args=(queries[i::4] + queries[(i + 1) % 4::4],))
+               for i in range(4)]
+    for thread in threads:
+        thread.start()
+    for thread in threads:
+        thread.join()
+    assert not errors, errors
+    assert len(results) == 2 * len(queries) and any(r.success for r in results)
+    after = {frozenset((u, v)) for u, v in roadmap.graph.edges()}
+    assert after <= before and set(roadmap.graph.nodes) == set(range(len(roadmap.vertices)))
+    for result in results:
+        for i, (u, v) in enumerate(zip(result.nodes[:-1], result.nodes[1:], strict=True)):
+            assert result.edge_visibility[i].visible and result.edge_collision[i].collision_free
+            if u >= 0 and v >= 0:  # a roadmap edge: certified, and recorded as such
+                assert roadmap.graph.edges[u, v]["certified"]
+    # every lazy edge a query checked is settled: certified and kept, or removed
+    for result in results:
+        for verdict in result.checked:
+            if verdict.kind == "collision" and verdict.u >= 0 and verdict.v >= 0:
+                kept = roadmap.graph.has_edge(verdict.u, verdict.v)
+                assert kept == verdict.passed
+                assert not kept or roadmap.graph.edges[verdict.u, verdict.v]["certified"]
