@@ -216,6 +216,21 @@ def test_a_roadmap_pickles_and_plans_again(irb6600):
     assert a.success and a.nodes == b.nodes and a.checked == b.checked
 
 
+def test_a_start_joined_to_no_vertex_is_a_failure_not_an_exception(irb6600):
+    roadmap, q_s, q_g, *_ = _dead_end_case(irb6600)
+
+    class _Walled(_FreeSpace):  # test double: every segment leaving the start collides
+        def check(self, q_a, q_b):
+            blocked = np.allclose(q_a, q_s) or np.allclose(q_b, q_s)
+            return _Verdict(collision_free=not blocked, reason="collision" if blocked else "")
+
+    roadmap.collision_checker = _Walled()
+    result = roadmap.plan(q_s, q_g, np.array([3.0, 0.0, 1.5]), _Blindfold(roadmap.vertices, []),
+                          k_connect=2)
+    assert not result.success and "no path" in result.reason
+    assert [v.passed for v in result.checked] == [False, False, True, True]
+
+
 def test_plan_rejects_bad_arguments(irb6600):
     roadmap, q_s, q_g, *_ = _dead_end_case(irb6600)
     vis = _Blindfold(roadmap.vertices, [])
