@@ -26,6 +26,7 @@ import time
 from collections.abc import Iterable
 from typing import TYPE_CHECKING, Any
 
+import networkx as nx
 import numpy as np
 
 from dvc_pin.errors import BadParameterError, BadTargetError
@@ -41,7 +42,7 @@ from dvc_pin.planning.results import EdgeCollision, EdgeVerdict, PlanResult
 if TYPE_CHECKING:
     from dvc_pin.planning.roadmap import Roadmap
 
-__all__ = ["EdgeKey", "Query", "edge_key"]
+__all__ = ["EdgeKey", "GraphOverlay", "Query", "edge_key"]
 
 START, GOAL = -1, -2  # as Roadmap.START, Roadmap.GOAL
 EdgeKey = tuple[int, int]
@@ -51,6 +52,82 @@ EdgeData = dict[str, Any]
 def edge_key(u: int, v: int) -> EdgeKey:
     """The undirected edge ``{u, v}`` as ``(min, max)``."""
     return (u, v) if u <= v else (v, u)
+
+
+class GraphOverlay:
+    """A roadmap's graph as one query sees it: its start and goal joined, rejected edges hidden.
+
+    The roadmap's ``graph`` is read, never written. The start and goal (``START``,
+    ``GOAL``) and their edges live here; a vertex's neighbours are its roadmap
+    neighbours in the graph's order, then the query's ends it is joined to, in the
+    order they were joined (where networkx would list them had they been added to the
+    graph). ``rejected`` is the query's set of hidden edges, shared, not copied.
+    """
+
+    def __init__(self, graph: nx.Graph, rejected: set[EdgeKey]):
+        self.graph = graph
+        self.rejected = rejected
+        self._end_edges: dict[int, dict[int, EdgeData]] = {START: {}, GOAL: {}}  # end -> {vertex: data}
+        self._to_ends: dict[int, list[tuple[int, EdgeData]]] = {}  # vertex -> [(end, data)]
+
+    def join(self, end: int, vertex: int, data: EdgeData) -> None:
+        """Add the edge ``end``–``vertex`` (``end`` is ``START`` or ``GOAL``)."""
+        self._end_edges[end][vertex] = data
+        self._to_ends.setdefault(vertex, []).append((end, data))
+
+    def neighbours(self, u: int) -> Iterable[tuple[int, EdgeData]]:
+        """``u``'s neighbours with edge data: the roadmap's, then the query's ends."""
+        if u < 0:
+            return self._end_edges[u].items()
+        base = self.graph.adj[u].items()
+        ends = self._to_ends.get(u)
+        return itertools.chain(base, ends) if ends else base
+
+    def edge(self, u: int, v: int) -> EdgeData:
+        """The data of the edge ``u``–``v`` (read only)."""
+        if u < 0:
+            return self._end_edges[u][v]
+        if v < 0:
+            return self._end_edges[v][u]
+        return self.graph.adj[u][v]
+
+    def shortest_path(self, source: int, blocked: set[int]) -> list[int] | None:
+        """The shortest path from ``source`` to ``GOAL`` (None if there is none).
+
+        Dijkstra on the edges' ``weight``; an edge is hidden (infinite weight) when it is
+        rejected or one of its ends is in ``blocked``.
+        """
+        rejected = self.rejected
+        dist: dict[int, float] = {}
+        seen: dict[int, float] = {source: 0.0}
+        pred: dict[int, int] = {}
+        counter = itertools.count()
+        fringe: list[tuple[float, int, int]] = [(0.0, next(counter), source)]
+        while fringe:
+            d_v, _, v = heapq.heappop(fringe)
+            if v in dist:
+                continue
+            dist[v] = d_v
+            if v == GOAL:
+                break
+            if v in blocked:
+                continue  # every edge of a blocked vertex is hidden
+            for u, data in self.neighbours(v):
+                if u in dist or u in blocked or ((v, u) if v <= u else (u, v)) in rejected:
+                    continue
+                d_u = d_v + data["weight"]
+                seen_u = seen.get(u)
+                if seen_u is None or d_u < seen_u:
+                    seen[u] = d_u
+                    heapq.heappush(fringe, (d_u, next(counter), u))
+                    pred[u] = v
+        if GOAL not in dist:
+            return None
+        path = [GOAL]
+        while path[-1] in pred:
+            path.append(pred[path[-1]])
+        path.reverse()
+        return path
 
 
 class Query:
@@ -64,7 +141,8 @@ class Query:
     The collision checker is called under the roadmap's checker lock (one call at a
     time per roadmap: a :class:`~dvc_pin.collision.CollisionChecker` keeps per-check
     state on itself); the visibility checker is called freely and must be safe to share
-    between threads to plan from several at once.
+    between threads to plan from several at once. A query itself belongs to the thread
+    that runs it: share the roadmap, not the query.
 
     Attributes:
         roadmap: the roadmap searched (read only).
@@ -116,9 +194,7 @@ class Query:
                                           "collision": 0.0}
         self.result: PlanResult | None = None
         self._calls = 0
-        # the overlay: START/GOAL -> {vertex: edge data}; vertex -> [(START or GOAL, data)]
-        self._end_edges: dict[int, dict[int, EdgeData]] = {START: {}, GOAL: {}}
-        self._to_ends: dict[int, list[tuple[int, EdgeData]]] = {}
+        self._overlay = GraphOverlay(roadmap.graph, self.rejected)
 
     @property
     def lazy_verdicts(self) -> dict[EdgeKey, SegmentCollision]:
@@ -209,68 +285,14 @@ class Query:
                         "certified": certified, "evaluations": 0, "distance_queries": 0,
                         "min_clearance": float("nan"),
                     }
-                    self._end_edges[end][n] = data
-                    self._to_ends.setdefault(n, []).append((end, data))
-
-    # ------------------------------------------------------------------ the overlay
-    def _neighbours(self, u: int) -> Iterable[tuple[int, EdgeData]]:
-        """``u``'s neighbours with edge data: the roadmap's, then the query's ends."""
-        if u < 0:
-            return self._end_edges[u].items()
-        base = self.roadmap.graph.adj[u].items()
-        ends = self._to_ends.get(u)
-        return itertools.chain(base, ends) if ends else base
-
-    def _edge(self, u: int, v: int) -> EdgeData:
-        if u < 0:
-            return self._end_edges[u][v]
-        if v < 0:
-            return self._end_edges[v][u]
-        return self.roadmap.graph.adj[u][v]
+                    self._overlay.join(end, n, data)
 
     def _certified(self, u: int, v: int) -> bool:
         """Certified collision-free: at build time, by an earlier commit, or by this query."""
-        if self._edge(u, v)["certified"]:
+        if self._overlay.edge(u, v)["certified"]:
             return True
         result = self.collision.get(edge_key(u, v))
         return result is not None and bool(result.collision_free)
-
-    def _dijkstra(self, source: int, blocked: set[int]) -> list[int] | None:
-        """The shortest path from ``source`` to the goal avoiding rejected edges and ``blocked``.
-
-        An edge is hidden (infinite weight) when rejected or when an end is blocked.
-        """
-        rejected = self.rejected
-        dist: dict[int, float] = {}
-        seen: dict[int, float] = {source: 0.0}
-        pred: dict[int, int] = {}
-        counter = itertools.count()
-        fringe: list[tuple[float, int, int]] = [(0.0, next(counter), source)]
-        while fringe:
-            d_v, _, v = heapq.heappop(fringe)
-            if v in dist:
-                continue
-            dist[v] = d_v
-            if v == GOAL:
-                break
-            if v in blocked:
-                continue  # every edge of a blocked vertex is hidden
-            for u, data in self._neighbours(v):
-                if u in dist or u in blocked or ((v, u) if v <= u else (u, v)) in rejected:
-                    continue
-                d_u = d_v + data["weight"]
-                seen_u = seen.get(u)
-                if seen_u is None or d_u < seen_u:
-                    seen[u] = d_u
-                    heapq.heappush(fringe, (d_u, next(counter), u))
-                    pred[u] = v
-        if GOAL not in dist:
-            return None
-        path = [GOAL]
-        while path[-1] in pred:
-            path.append(pred[path[-1]])
-        path.reverse()
-        return path
 
     # ------------------------------------------------------------------ the search
     def _first_failure(self, path: list[int]) -> int | None:
@@ -304,7 +326,7 @@ class Query:
                 return self._fail(t0, f"gave up after {self._calls} Dijkstra calls (max_dijkstra_calls)")
             t = time.perf_counter()
             self._calls += 1
-            path = self._dijkstra(current, blocked)
+            path = self._overlay.shortest_path(current, blocked)
             self.timings["dijkstra"] += time.perf_counter() - t
             if path is None:
                 return self._fail(t0, self._no_path_reason(current))
@@ -346,7 +368,7 @@ class Query:
                 edge_collision.append(EdgeCollision(
                     True, int(r.evaluations), int(r.distance_queries), min_clearance(r), "query", r))
             else:
-                d = self._edge(u, v)
+                d = self._overlay.edge(u, v)
                 edge_collision.append(EdgeCollision(True, d["evaluations"], d["distance_queries"],
                                                     d["min_clearance"], "build"))
         self.timings["total"] = time.perf_counter() - t0
