@@ -617,3 +617,39 @@ def test_threads_planning_on_one_lazy_roadmap_return_only_certified_edges(cell):
                 kept = roadmap.graph.has_edge(verdict.u, verdict.v)
                 assert kept == verdict.passed
                 assert not kept or roadmap.graph.edges[verdict.u, verdict.v]["certified"]
+
+
+def test_the_overlay_search_finds_networkx_paths_ties_included():
+    # oracle: networkx's Dijkstra with the ends added to the graph itself (so adjacency
+    # orders are the graph's) and hidden edges weighted None; small integer weights make
+    # ties common
+    from dvc_pin.planning.query import GraphOverlay, edge_key
+
+    rng = np.random.default_rng(0)
+    START, GOAL = Roadmap.START, Roadmap.GOAL
+    for trial in range(300):
+        graph = nx.gnm_random_graph(12, int(rng.integers(10, 40)), seed=trial)
+        for u, v in graph.edges():
+            graph.edges[u, v]["weight"] = float(rng.integers(1, 4))
+        rejected = {edge_key(int(u), int(v)) for u, v in graph.edges() if rng.random() < 0.2}
+        overlay = GraphOverlay(graph, rejected)
+        ends = [(end, int(n), float(rng.integers(1, 4))) for end in (START, GOAL)
+                for n in rng.choice(12, size=3, replace=False)]
+        for end, n, w in ends:
+            overlay.join(end, n, {"weight": w})
+        source = START if trial % 2 else int(rng.integers(12))
+        blocked = {int(n) for n in rng.choice(12, size=2)} - {source}
+        before = sorted(graph.edges(data=True))
+        found = overlay.shortest_path(source, blocked)
+        assert sorted(graph.edges(data=True)) == before  # the overlay never writes the graph
+
+        def weight(u, v, d, blocked=blocked, rejected=rejected):
+            return None if edge_key(u, v) in rejected or u in blocked or v in blocked else d["weight"]
+
+        for end, n, w in ends:
+            graph.add_edge(end, n, weight=w)
+        try:
+            expected = nx.dijkstra_path(graph, source, GOAL, weight=weight)
+        except nx.NetworkXNoPath:
+            expected = None
+        assert found == expected, trial
