@@ -120,8 +120,8 @@ def support_points(geometry, placement: pin.SE3, max_vertices: int = 16) -> tupl
     elif isinstance(geometry, coal.Sphere):
         local, radius = np.zeros((1, 3)), float(geometry.radius)
     elif isinstance(geometry, coal.Capsule):
-        h = float(geometry.halfLength)
-        local, radius = np.array([[0, 0, -h], [0, 0, h]], dtype=float), float(geometry.radius)
+        half = float(geometry.halfLength)
+        local, radius = np.array([[0, 0, -half], [0, 0, half]], dtype=float), float(geometry.radius)
     elif isinstance(geometry, coal.Cylinder):
         local, radius = _octagon_prism(float(geometry.radius), float(geometry.halfLength)), 0.0
     elif isinstance(geometry, (coal.ConvexBase, coal.BVHModelBase)):
@@ -258,13 +258,13 @@ class MotionBounds:
         hops = hop_lengths(model)
         self.hops = hops
         G = len(supports)
-        # points stacked, per geometry contiguous
+        # points stacked, per geometry contiguous (none at all for a robot without geometry)
         counts = [len(s.points) for s in supports]
-        self.starts = np.concatenate([[0], np.cumsum(counts)[:-1]]).astype(np.intp)
-        self.points_local = np.concatenate([s.points for s in supports])
-        self.point_joint = np.concatenate([np.full(len(s.points), s.joint) for s in supports])
-        self.rho = np.array([s.radius for s in supports])
-        self.geom_joint = np.array([s.joint for s in supports])
+        self.starts = np.concatenate([[0], np.cumsum(counts)[:-1]]).astype(np.intp)[:G]
+        self.points_local = np.concatenate([s.points for s in supports]) if G else np.zeros((0, 3))
+        self.point_joint = np.concatenate([np.full(len(s.points), s.joint) for s in supports]) if G \
+            else np.zeros(0, dtype=int)
+        self.rho = np.array([s.radius for s in supports], dtype=float)
         self._n_points = len(self.points_local)
         self._points_h = np.c_[self.points_local, np.ones(self._n_points)].T  # (4, Np)
         self._point_range = np.arange(self._n_points)
@@ -319,6 +319,8 @@ class MotionBounds:
     def radii_of(self, H: np.ndarray) -> np.ndarray:
         """:meth:`radii` for ``(c, njoints, 4, 4)`` joint placements of ``c`` configurations."""
         c = H.shape[0]
+        if self._n_points == 0:  # no geometry: no radii
+            return np.zeros((c, 0, self.n))
         # every point in every joint's frame, then each point's own joint: (c, Np, 3)
         W = (H[:, :, :3, :].reshape(-1, 4) @ self._points_h).reshape(c, -1, 3, self._n_points)
         W = W[:, self.point_joint, :, self._point_range].transpose(1, 0, 2)
