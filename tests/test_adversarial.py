@@ -338,7 +338,7 @@ def _geometry_vertices(checker: CollisionChecker) -> list[np.ndarray]:
     """Each robot geometry's points whose travel the bound must cover, in its joint frame
     (box corners, hull vertices, a cylinder's rim circles, sphere/capsule centres + surface)."""
     out = []
-    for g in checker.geometry_model.geometryObjects[: checker._n_robot]:
+    for g in checker.geometry_model.geometryObjects[: checker.n_robot_geometries]:
         geom = g.geometry
         if isinstance(geom, coal.Box):
             h = np.asarray(geom.halfSide)
@@ -395,7 +395,7 @@ def test_collision_travel_bounds_with_an_offset_base(scene_file, self_collision,
                 rot[i, j], pos[i, j] = M.rotation, M.translation
         travel, cache = {}, {}
         for channel, (a, b) in enumerate(ref.pairs):
-            moving = [(a, 0)] if b >= ref._n_robot else [(b, joints[a]), (a, joints[b])]
+            moving = [(a, 0)] if b >= ref.n_robot_geometries else [(b, joints[a]), (a, joints[b])]
             lengths = []
             for g, ref_joint in moving:
                 if (g, ref_joint) not in cache:
@@ -408,11 +408,12 @@ def test_collision_travel_bounds_with_an_offset_base(scene_file, self_collision,
                 lengths.append(cache[g, ref_joint])
             travel[channel] = min(lengths)
         for bound, chk in checkers.items():
-            chk._begin(q_a, q_b)
+            provider = chk.provider()
+            provider.begin_segment(q_a, q_b)
             channels = np.arange(chk.n_channels)
-            _, pa = chk.evaluate(q0, channels)
-            _, pb = chk.evaluate(q1, channels)
-            ell = chk.travel_bound(q0, pa, q1, pb, channels)
+            _, pa = provider.evaluate(q0, channels)
+            _, pb = provider.evaluate(q1, channels)
+            ell = provider.bound(q0, pa, q1, pb, channels)
             for channel in channels:
                 assert travel[channel] <= ell[channel] * (1 + 1e-9) + 1e-12, (
                     scene_file, bound, trial, ref.channel_name(channel), travel[channel], ell[channel])

@@ -1,4 +1,4 @@
-"""The certified collision check (dvc_pin/collision.py) and its bounds (collision_bounds.py)."""
+"""The certified collision check (dvc_pin.collision) and its travel bounds (dvc_pin.travel.body)."""
 
 from __future__ import annotations
 
@@ -44,13 +44,13 @@ def test_bounds_exceed_measured_travel(name, n_segments):
     checker = CollisionChecker(robot, _far_obstacle_scene(robot), self_collision=True)
     b = checker.bounds
     model, data, gm = checker.model, checker.model.createData(), checker.geometry_model
-    n_robot = checker._n_robot
+    n_robot = checker.n_robot_geometries
     points = [surface_points(g.geometry, g.placement) for g in gm.geometryObjects[:n_robot]]
     joints = [g.parentJoint for g in gm.geometryObjects[:n_robot]]
     # every direction: (points of geometry g, reference joint)
     directions = list(zip(b.dir_geom, [None] * len(b.dir_geom), strict=True))
     refs = {}
-    for (a, bb), d1, d2 in zip(checker.pairs, checker._dir1, checker._dir2, strict=True):
+    for (a, bb), (d1, d2) in zip(checker.pairs, checker.pair_travel.directions, strict=True):
         if bb >= n_robot:
             refs[int(d1)] = 0
         else:
@@ -375,19 +375,20 @@ def test_cli_check_collision(capsys):
 
 
 def test_provider_used_directly_on_another_segment_stays_sound():
-    """The tight envelope belongs to the segment check() set up; other segments get exact radii."""
+    """The tight envelope belongs to the segment the provider began; other segments get exact radii."""
     from dvc_pin.certifier import certify
 
     scene = load_scene("bin_picking")
     checker = CollisionChecker(scene.robot, scene)
     start, pick, corner = (scene.configurations[k] for k in ("start", "pick", "corner"))
-    checker.check(start, pick)  # leaves the envelope of start -> pick behind
-    direct = certify(checker.provider, start, corner)
+    provider = checker.provider()
+    certify(provider, start, pick)  # leaves the envelope of start -> pick behind
+    direct = certify(provider, start, corner)
     again = checker.check(start, corner)
     assert direct.certified == again.collision_free
-    _, sample = checker.evaluate(corner, np.arange(checker.n_channels))
-    assert np.isfinite(sample.s)  # on the segment of the last check
-    _, sample = checker.evaluate(pick, np.arange(checker.n_channels))
+    _, sample = provider.evaluate(corner, np.arange(checker.n_channels))
+    assert np.isfinite(sample.s)  # on the segment of the provider's last check
+    _, sample = provider.evaluate(pick, np.arange(checker.n_channels))
     assert not np.isfinite(sample.s)
 
 
@@ -401,7 +402,7 @@ def test_tight_envelope_bounds_exceed_measured_travel_on_pieces(name):
     robot = load_robot(name)
     checker = CollisionChecker(robot, _far_obstacle_scene(robot), self_collision=True, try_tight=0.0)
     model, data, gm = checker.model, checker.model.createData(), checker.geometry_model
-    n_robot = checker._n_robot
+    n_robot = checker.n_robot_geometries
     points = [surface_points(g.geometry, g.placement) for g in gm.geometryObjects[:n_robot]]
     joints = [g.parentJoint for g in gm.geometryObjects[:n_robot]]
     channels = np.arange(checker.n_channels)
@@ -412,17 +413,18 @@ def test_tight_envelope_bounds_exceed_measured_travel_on_pieces(name):
         return relative_travel(traj, points[g], joints[g], ref)
 
     for q_a, q_b in random_segments(robot, rng, 150):
-        checker._begin(q_a, q_b)
+        provider = checker.provider()
+        provider.begin_segment(q_a, q_b)
         depth = int(rng.integers(0, 5))
         k = int(rng.integers(0, 2**depth))
         s0, s1 = k / 2**depth, (k + 1) / 2**depth
         qa, qb = q_a + s0 * (q_b - q_a), q_a + s1 * (q_b - q_a)
-        _, pa = checker.evaluate(qa, channels)
-        _, pb = checker.evaluate(qb, channels)
+        _, pa = provider.evaluate(qa, channels)
+        _, pb = provider.evaluate(qb, channels)
         pa.distances[:] = pb.distances[:] = 1e-12  # every pair "in need": tight everywhere
-        ell = checker.travel_bound(qa, pa, qb, pb, channels)
+        ell = provider.bound(qa, pa, qb, pb, channels)
         steps = np.abs(qb - qa)[checker.bounds.idx_q]
-        ell_ind = np.minimum(checker._ci1 @ steps, checker._ci2 @ steps)
+        ell_ind = checker.pair_travel.independent_bound(steps, channels)
         tightened += int(np.sum(ell < ell_ind - 1e-9))
         traj = []
         for s in np.linspace(0, 1, 41):
@@ -435,3 +437,4 @@ def test_tight_envelope_bounds_exceed_measured_travel_on_pieces(name):
                 measured = min(travel(traj, b, joints[a]), travel(traj, a, joints[b]))
             assert measured <= ell[c] * (1 + 1e-9) + 1e-12, (name, c, measured, ell[c])
     assert tightened > 0
+

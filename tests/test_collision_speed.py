@@ -36,7 +36,7 @@ def test_engine_path_bounds_match_the_plain_path_and_exceed_measured_travel(name
     robot = load_robot(name)
     checker = CollisionChecker(robot, _far_obstacle_scene(), self_collision=True, try_tight=0.0)
     model, data, gm = checker.model, checker.model.createData(), checker.geometry_model
-    n_robot = checker._n_robot
+    n_robot = checker.n_robot_geometries
     points = [surface_points(g.geometry, g.placement) for g in gm.geometryObjects[:n_robot]]
     joints = [g.parentJoint for g in gm.geometryObjects[:n_robot]]
     channels = np.arange(checker.n_channels)
@@ -46,20 +46,21 @@ def test_engine_path_bounds_match_the_plain_path_and_exceed_measured_travel(name
         return relative_travel(traj, points[g], joints[g], ref)
 
     for q_a, q_b in random_segments(robot, rng, 60):
-        checker._begin(q_a, q_b)
+        provider = checker.provider()
+        provider.begin_segment(q_a, q_b)
         depth = int(rng.integers(0, 6))
         k = int(rng.integers(0, 2**depth))
         s0, s1 = k / 2**depth, (k + 1) / 2**depth
         qa, qb = q_a + s0 * (q_b - q_a), q_a + s1 * (q_b - q_a)
-        _, fast_a = checker.evaluate(qa, channels, s0)
-        _, fast_b = checker.evaluate(qb, channels, s1)
-        _, plain_a = checker.evaluate(qa, channels)
-        _, plain_b = checker.evaluate(qb, channels)
+        _, fast_a = provider.evaluate(qa, channels, s0)
+        _, fast_b = provider.evaluate(qb, channels, s1)
+        _, plain_a = provider.evaluate(qa, channels)
+        _, plain_b = provider.evaluate(qb, channels)
         assert fast_a.exact_s and not plain_a.exact_s
         for p in (fast_a, fast_b, plain_a, plain_b):
             p.distances[:] = 1e-12  # every pair "in need": the segment bound everywhere
-        fast = checker.travel_bound(qa, fast_a, qb, fast_b, channels)
-        plain = checker.travel_bound(qa, plain_a, qb, plain_b, channels)
+        fast = provider.bound(qa, fast_a, qb, fast_b, channels)
+        plain = provider.bound(qa, plain_a, qb, plain_b, channels)
         np.testing.assert_allclose(fast, plain, rtol=1e-9, atol=1e-12)
         traj = []
         for s in np.linspace(0, 1, 31):
@@ -74,29 +75,34 @@ def test_engine_path_bounds_match_the_plain_path_and_exceed_measured_travel(name
 
 
 class _BothBounds(Provider):
-    """A provider computing both bounds for every pair on every piece, from configurations."""
+    """A provider computing both bounds for every pair on every piece, from configurations.
+
+    Clearances and the radii envelope come from a provider of ``checker`` (its segment
+    begun with this one's); the bounds are assembled here.
+    """
 
     def __init__(self, checker):
         self.checker = checker
+        self.inner = checker.provider()
         self.n_channels = checker.n_channels
 
     def channel_name(self, channel):
         return self.checker.channel_name(channel)
 
+    def begin_segment(self, q_a, q_b):
+        self.inner.begin_segment(q_a, q_b)  # the envelope of this segment, for the reference
+
     def evaluate(self, q, channels, s):
-        return self.checker.evaluate(q, channels)  # no s: the plain path
+        return self.inner.evaluate(q, channels)  # no s: the plain path
 
     def bound(self, q_a, pa, q_b, pb, channels):
         c = self.checker
         steps = np.abs(q_b - q_a)[c.bounds.idx_q]
-        ell = c._ci1[channels] @ steps
-        if c._has_self:
-            ell = np.minimum(ell, c._ci2[channels] @ steps)
-        D_a, D_b = c._upper_radii(pa), c._upper_radii(pb)
+        ell = c.pair_travel.independent_bound(steps, channels)
+        D_a, D_b = self.inner.upper_radii(pa), self.inner.upper_radii(pb)
         per_direction = c.bounds.segment(D_a, D_b, steps, np.arange(len(c.bounds.dir_geom)))
-        tight = per_direction[c._dir1[channels]]
-        if c._has_self:
-            tight = np.minimum(tight, per_direction[c._dir2[channels]])
+        first, second = c.pair_travel.directions[channels].T
+        tight = np.minimum(per_direction[first], per_direction[second])
         return np.minimum(ell, tight)
 
 
@@ -120,7 +126,6 @@ def test_lazy_tight_gives_the_verdicts_and_counts_of_computing_both_bounds(scene
         if not (lazy.is_valid(q_a) and lazy.is_valid(q_b)):
             continue
         result = lazy.check(q_a, q_b)
-        both.checker._begin(q_a, q_b)  # the envelope of this segment, for the reference
         reference = certify(both, q_a, q_b, tolerance=lazy.tolerance,
                             max_evaluations=lazy.max_evaluations)
         assert result.collision_free == reference.certified
@@ -147,6 +152,6 @@ def test_remembered_segment_ends_change_nothing_but_the_work():
         checker.distances(start), CollisionChecker(scene.robot, scene).distances(start)
     )
     # a remembered end's distances are copies: changing a payload leaves the memory intact
-    _, sample = checker.evaluate(start, np.arange(checker.n_channels))
+    _, sample = checker.provider().evaluate(start, np.arange(checker.n_channels))
     sample.distances[:] = -1.0
     assert checker.check(start, corner).evaluations == fresh.evaluations

@@ -1,0 +1,50 @@
+"""What a collision check returns: a :class:`CollisionResult`, with a :class:`CollisionWitness` on failure."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from dvc_pin.certifier import Certificate
+
+__all__ = ["CollisionResult", "CollisionWitness"]
+
+
+@dataclass(frozen=True)
+class CollisionWitness:
+    """Where a motion failed: segment parameter, configuration, the pair, its clearance [m]."""
+
+    s: float
+    q: np.ndarray
+    pair: tuple[str, str]
+    clearance: float
+
+
+@dataclass(frozen=True)
+class CollisionResult:
+    """What :meth:`~dvc_pin.collision.CollisionChecker.check` found.
+
+    Attributes:
+        collision_free: True only when certified (never for a collision, a clearance
+            within the padding or tolerance, or the evaluation cap).
+        evaluations: Eq. (1) tests (one per sub-segment and pair).
+        distance_queries: pair distances the check used (one per sample and pair
+            evaluated there), whether computed by coal or remembered: it depends on the
+            segment only, not on what the checker checked before.
+        witness: where it failed (None when free).
+        reason: "collision-free", "collision", "within padding",
+            "grazing within tolerance" or "evaluation cap reached".
+        certificate: the engine's :class:`~dvc_pin.certifier.Certificate`.
+        distances_computed: how many of ``distance_queries`` coal computed; the rest
+            were the all-pair distances of a segment end remembered from an earlier
+            check (a roadmap vertex ends many edges).
+    """
+
+    collision_free: bool
+    evaluations: int
+    distance_queries: int
+    witness: CollisionWitness | None
+    reason: str
+    certificate: Certificate
+    distances_computed: int = 0
