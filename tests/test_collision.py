@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import pickle
+import sys
+import threading
 
 import coal
 import numpy as np
@@ -438,3 +440,79 @@ def test_tight_envelope_bounds_exceed_measured_travel_on_pieces(name):
             assert measured <= ell[c] * (1 + 1e-9) + 1e-12, (name, c, measured, ell[c])
     assert tightened > 0
 
+
+# ----------------------------------------------------------------- threads
+def _summary(result):
+    w = result.witness
+    return (result.collision_free, result.evaluations, result.certificate.samples,
+            result.distance_queries, result.reason, None if w is None else (w.s, w.pair, w.clearance))
+
+
+def _threaded_segments(scene, checker, rng):
+    """40 segments between collision-free configurations; a few share an end (the cache is hit)."""
+    if "approach" in scene.configurations:
+        qs = list(configurations_in_volume(scene, checker, rng, 64, _NEAR_BIN_SPREAD))
+    else:
+        qs = []
+        while len(qs) < 64:
+            q = scene.robot.random_configuration(rng)
+            if checker.is_valid(q):
+                qs.append(q)
+    return list(zip(qs[:32:2], qs[1:32:2], strict=True)) + [(qs[32], q) for q in qs[40:64]]
+
+
+@pytest.mark.parametrize(("scene_name", "self_collision"), [("bin_picking", False), ("ur5_boxes", True)])
+def test_one_checker_shared_by_four_threads_gives_the_serial_answers(scene_name, self_collision):
+    """Verdicts, Eq. (1) tests, samples and witnesses of 4 threads on one checker = a serial run."""
+    scene = load_scene(scene_name)
+    serial_checker = CollisionChecker(scene.robot, scene, self_collision=self_collision)
+    segments = _threaded_segments(scene, serial_checker, np.random.default_rng(77))
+    assert len(segments) == 40
+    serial = [_summary(serial_checker.check(q_a, q_b)) for q_a, q_b in segments]
+    assert 0 < sum(r[0] for r in serial) < len(serial)  # both verdicts occur
+
+    shared = CollisionChecker(scene.robot, scene, self_collision=self_collision)  # a cold cache
+    threaded: list = [None] * len(segments)
+    scratch = {}
+    barrier = threading.Barrier(4)
+    errors = []
+
+    def work(k):
+        try:
+            barrier.wait()
+            scratch[k] = (shared.data, shared.geometry_data)
+            for i in range(k, len(segments), 4):
+                threaded[i] = _summary(shared.check(*segments[i]))
+        except BaseException as exc:  # reported below, in the test's thread
+            errors.append(exc)
+
+    interval = sys.getswitchinterval()
+    sys.setswitchinterval(1e-5)  # switch threads often: inside checks, not between them
+    try:
+        threads = [threading.Thread(target=work, args=(k,)) for k in range(4)]
+        for t in threads:
+            t.start()
+        for t in threads:
+            t.join()
+    finally:
+        sys.setswitchinterval(interval)
+    assert not errors, errors
+    assert threaded == serial
+    assert len({id(d) for d, _ in scratch.values()}) == 4  # one Data per thread
+    assert len({id(g) for _, g in scratch.values()}) == 4  # one GeometryData per thread
+
+
+def test_a_robot_without_collision_geometry_has_no_pairs(tmp_path):
+    urdf = tmp_path / "bare.urdf"
+    urdf.write_text(_URDF.format(name="bare", kind="revolute", axis="0 0 1", offset=1.0)
+                    .replace("<collision>", "<!--").replace("</collision>", "-->"))
+    (tmp_path / "bare.yaml").write_text(
+        "robot: bare.urdf\nobstacles:\n  - name: box\n    box: {size: [0.2, 0.2, 0.2]}\n    xyz: [1, 0, 0]\n"
+    )
+    scene = load_scene(tmp_path / "bare.yaml")
+    checker = CollisionChecker(scene.robot, scene, self_collision=True)
+    assert checker.n_channels == 0 and checker.n_robot_geometries == 0
+    result = checker.check([0.0], [1.0])
+    assert result.collision_free and result.evaluations == 0
+    assert checker.distances([0.0]).shape == (0,) and checker.clearance([0.0]) == (np.inf, None)
+    assert checker.is_valid([0.0]) and not checker.in_collision([0.0])
