@@ -1,4 +1,4 @@
-"""Certified collision checking against dense discrete checking (issue 4's figures).
+"""Certified collision checking against dense discrete checking: Eq. (1) tests, queries and times.
 
 Two workloads, both on straight joint-space segments between collision-free
 configurations (seeded):
