@@ -1,8 +1,10 @@
-"""The certified collision check (dvc_pin/collision.py) and its bounds (collision_bounds.py)."""
+"""The certified collision check (dvc_pin.collision) and its travel bounds (dvc_pin.travel.body)."""
 
 from __future__ import annotations
 
 import pickle
+import sys
+import threading
 
 import coal
 import numpy as np
@@ -44,13 +46,13 @@ def test_bounds_exceed_measured_travel(name, n_segments):
     checker = CollisionChecker(robot, _far_obstacle_scene(robot), self_collision=True)
     b = checker.bounds
     model, data, gm = checker.model, checker.model.createData(), checker.geometry_model
-    n_robot = checker._n_robot
+    n_robot = checker.n_robot_geometries
     points = [surface_points(g.geometry, g.placement) for g in gm.geometryObjects[:n_robot]]
     joints = [g.parentJoint for g in gm.geometryObjects[:n_robot]]
     # every direction: (points of geometry g, reference joint)
     directions = list(zip(b.dir_geom, [None] * len(b.dir_geom), strict=True))
     refs = {}
-    for (a, bb), d1, d2 in zip(checker.pairs, checker._dir1, checker._dir2, strict=True):
+    for (a, bb), (d1, d2) in zip(checker.pairs, checker.pair_travel.directions, strict=True):
         if bb >= n_robot:
             refs[int(d1)] = 0
         else:
@@ -375,19 +377,20 @@ def test_cli_check_collision(capsys):
 
 
 def test_provider_used_directly_on_another_segment_stays_sound():
-    """The tight envelope belongs to the segment check() set up; other segments get exact radii."""
+    """The tight envelope belongs to the segment the provider began; other segments get exact radii."""
     from dvc_pin.certifier import certify
 
     scene = load_scene("bin_picking")
     checker = CollisionChecker(scene.robot, scene)
     start, pick, corner = (scene.configurations[k] for k in ("start", "pick", "corner"))
-    checker.check(start, pick)  # leaves the envelope of start -> pick behind
-    direct = certify(checker.provider, start, corner)
+    provider = checker.provider()
+    certify(provider, start, pick)  # leaves the envelope of start -> pick behind
+    direct = certify(provider, start, corner)
     again = checker.check(start, corner)
     assert direct.certified == again.collision_free
-    _, sample = checker.evaluate(corner, np.arange(checker.n_channels))
-    assert np.isfinite(sample.s)  # on the segment of the last check
-    _, sample = checker.evaluate(pick, np.arange(checker.n_channels))
+    _, sample = provider.evaluate(corner, np.arange(checker.n_channels))
+    assert np.isfinite(sample.s)  # on the segment of the provider's last check
+    _, sample = provider.evaluate(pick, np.arange(checker.n_channels))
     assert not np.isfinite(sample.s)
 
 
@@ -401,7 +404,7 @@ def test_tight_envelope_bounds_exceed_measured_travel_on_pieces(name):
     robot = load_robot(name)
     checker = CollisionChecker(robot, _far_obstacle_scene(robot), self_collision=True, try_tight=0.0)
     model, data, gm = checker.model, checker.model.createData(), checker.geometry_model
-    n_robot = checker._n_robot
+    n_robot = checker.n_robot_geometries
     points = [surface_points(g.geometry, g.placement) for g in gm.geometryObjects[:n_robot]]
     joints = [g.parentJoint for g in gm.geometryObjects[:n_robot]]
     channels = np.arange(checker.n_channels)
@@ -412,17 +415,18 @@ def test_tight_envelope_bounds_exceed_measured_travel_on_pieces(name):
         return relative_travel(traj, points[g], joints[g], ref)
 
     for q_a, q_b in random_segments(robot, rng, 150):
-        checker._begin(q_a, q_b)
+        provider = checker.provider()
+        provider.begin_segment(q_a, q_b)
         depth = int(rng.integers(0, 5))
         k = int(rng.integers(0, 2**depth))
         s0, s1 = k / 2**depth, (k + 1) / 2**depth
         qa, qb = q_a + s0 * (q_b - q_a), q_a + s1 * (q_b - q_a)
-        _, pa = checker.evaluate(qa, channels)
-        _, pb = checker.evaluate(qb, channels)
+        _, pa = provider.evaluate(qa, channels)
+        _, pb = provider.evaluate(qb, channels)
         pa.distances[:] = pb.distances[:] = 1e-12  # every pair "in need": tight everywhere
-        ell = checker.travel_bound(qa, pa, qb, pb, channels)
+        ell = provider.bound(qa, pa, qb, pb, channels)
         steps = np.abs(qb - qa)[checker.bounds.idx_q]
-        ell_ind = np.minimum(checker._ci1 @ steps, checker._ci2 @ steps)
+        ell_ind = checker.pair_travel.independent_bound(steps, channels)
         tightened += int(np.sum(ell < ell_ind - 1e-9))
         traj = []
         for s in np.linspace(0, 1, 41):
@@ -435,3 +439,80 @@ def test_tight_envelope_bounds_exceed_measured_travel_on_pieces(name):
                 measured = min(travel(traj, b, joints[a]), travel(traj, a, joints[b]))
             assert measured <= ell[c] * (1 + 1e-9) + 1e-12, (name, c, measured, ell[c])
     assert tightened > 0
+
+
+# ----------------------------------------------------------------- threads
+def _summary(result):
+    w = result.witness
+    return (result.collision_free, result.evaluations, result.certificate.samples,
+            result.distance_queries, result.reason, None if w is None else (w.s, w.pair, w.clearance))
+
+
+def _threaded_segments(scene, checker, rng):
+    """40 segments between collision-free configurations; a few share an end (the cache is hit)."""
+    if "approach" in scene.configurations:
+        qs = list(configurations_in_volume(scene, checker, rng, 64, _NEAR_BIN_SPREAD))
+    else:
+        qs = []
+        while len(qs) < 64:
+            q = scene.robot.random_configuration(rng)
+            if checker.is_valid(q):
+                qs.append(q)
+    return list(zip(qs[:32:2], qs[1:32:2], strict=True)) + [(qs[32], q) for q in qs[40:64]]
+
+
+@pytest.mark.parametrize(("scene_name", "self_collision"), [("bin_picking", False), ("ur5_boxes", True)])
+def test_one_checker_shared_by_four_threads_gives_the_serial_answers(scene_name, self_collision):
+    """Verdicts, Eq. (1) tests, samples and witnesses of 4 threads on one checker = a serial run."""
+    scene = load_scene(scene_name)
+    serial_checker = CollisionChecker(scene.robot, scene, self_collision=self_collision)
+    segments = _threaded_segments(scene, serial_checker, np.random.default_rng(77))
+    assert len(segments) == 40
+    serial = [_summary(serial_checker.check(q_a, q_b)) for q_a, q_b in segments]
+    assert 0 < sum(r[0] for r in serial) < len(serial)  # both verdicts occur
+
+    shared = CollisionChecker(scene.robot, scene, self_collision=self_collision)  # a cold cache
+    threaded: list = [None] * len(segments)
+    scratch = {}
+    barrier = threading.Barrier(4)
+    errors = []
+
+    def work(k):
+        try:
+            barrier.wait()
+            scratch[k] = (shared.data, shared.geometry_data)
+            for i in range(k, len(segments), 4):
+                threaded[i] = _summary(shared.check(*segments[i]))
+        except BaseException as exc:  # reported below, in the test's thread
+            errors.append(exc)
+
+    interval = sys.getswitchinterval()
+    sys.setswitchinterval(1e-5)  # switch threads often: inside checks, not between them
+    try:
+        threads = [threading.Thread(target=work, args=(k,)) for k in range(4)]
+        for t in threads:
+            t.start()
+        for t in threads:
+            t.join()
+    finally:
+        sys.setswitchinterval(interval)
+    assert not errors, errors
+    assert threaded == serial
+    assert len({id(d) for d, _ in scratch.values()}) == 4  # one Data per thread
+    assert len({id(g) for _, g in scratch.values()}) == 4  # one GeometryData per thread
+
+
+def test_a_robot_without_collision_geometry_has_no_pairs(tmp_path):
+    urdf = tmp_path / "bare.urdf"
+    urdf.write_text(_URDF.format(name="bare", kind="revolute", axis="0 0 1", offset=1.0)
+                    .replace("<collision>", "<!--").replace("</collision>", "-->"))
+    (tmp_path / "bare.yaml").write_text(
+        "robot: bare.urdf\nobstacles:\n  - name: box\n    box: {size: [0.2, 0.2, 0.2]}\n    xyz: [1, 0, 0]\n"
+    )
+    scene = load_scene(tmp_path / "bare.yaml")
+    checker = CollisionChecker(scene.robot, scene, self_collision=True)
+    assert checker.n_channels == 0 and checker.n_robot_geometries == 0
+    result = checker.check([0.0], [1.0])
+    assert result.collision_free and result.evaluations == 0
+    assert checker.distances([0.0]).shape == (0,) and checker.clearance([0.0]) == (np.inf, None)
+    assert checker.is_valid([0.0]) and not checker.in_collision([0.0])
