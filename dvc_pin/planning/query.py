@@ -138,11 +138,12 @@ class Query:
     query never changes the roadmap; ``Roadmap.plan`` is ``Query(...).run()`` followed
     by ``roadmap.commit_lazy_edges(query.lazy_verdicts)``.
 
-    The collision checker is called under the roadmap's checker lock (one call at a
-    time per roadmap: a :class:`~dvc_pin.collision.CollisionChecker` keeps per-check
-    state on itself); the visibility checker is called freely and must be safe to share
-    between threads to plan from several at once. A query itself belongs to the thread
-    that runs it: share the roadmap, not the query.
+    The collision and visibility checkers are called freely: to plan from several
+    threads at once they must be safe to share between threads, as
+    :class:`~dvc_pin.collision.CollisionChecker` and
+    :class:`~dvc_pin.visibility.VisibilityChecker` are (their per-check state lives in a
+    provider made for each check, their Pinocchio scratch data is per thread). A query
+    itself belongs to the thread that runs it: share the roadmap, not the query.
 
     Attributes:
         roadmap: the roadmap searched (read only).
@@ -233,15 +234,14 @@ class Query:
     def _end_is_bad(self, name: str, q: np.ndarray) -> str:
         """Why the start or goal cannot be used ("" when it can)."""
         checker = self.roadmap.collision_checker
-        with self.roadmap._locks.checker:
-            valid = checker.is_valid(q)
-            detail = ""
-            if not valid and isinstance(checker, ReportsClearance):
-                try:
-                    distance, pair = checker.clearance(q)
-                    detail = f" ({' / '.join(map(str, pair or ()))}, distance {distance:.4g} m)"
-                except Exception:  # noqa: BLE001 - the detail is optional
-                    detail = ""
+        valid = checker.is_valid(q)
+        detail = ""
+        if not valid and isinstance(checker, ReportsClearance):
+            try:
+                distance, pair = checker.clearance(q)
+                detail = f" ({' / '.join(map(str, pair or ()))}, distance {distance:.4g} m)"
+            except Exception:  # noqa: BLE001 - the detail is optional
+                detail = ""
         if not valid:
             return f"the {name} configuration is in collision{detail}"
         if not self.visibility_checker.is_visible(q, self.target):
@@ -260,8 +260,7 @@ class Query:
 
     def _certify_collision(self, u: int, v: int, kind: str = "collision") -> bool:
         t = time.perf_counter()
-        with self.roadmap._locks.checker:
-            result = self.roadmap.collision_checker.check(self._q(u), self._q(v))
+        result = self.roadmap.collision_checker.check(self._q(u), self._q(v))
         self.timings["collision"] += time.perf_counter() - t
         ok = bool(result.collision_free)
         self.collision[edge_key(u, v)] = result

@@ -55,19 +55,15 @@ class ReadWriteLock:
 
 
 class RoadmapLocks:
-    """A roadmap's two locks; a copy or an unpickled roadmap gets fresh ones.
+    """A roadmap's lock; a copy or an unpickled roadmap gets a fresh one.
 
     Attributes:
         graph: a :class:`ReadWriteLock` on the graph: queries read under it,
             :meth:`~dvc_pin.planning.Roadmap.commit_lazy_edges` writes under it.
-        checker: a mutex around the queries' calls to the collision checker (a
-            :class:`~dvc_pin.collision.CollisionChecker` keeps the state of the check
-            in progress on itself, so one check at a time).
     """
 
     def __init__(self) -> None:
         self.graph = ReadWriteLock()
-        self.checker = threading.Lock()
 
     def __reduce__(self) -> tuple[type[RoadmapLocks], tuple[()]]:
         return (RoadmapLocks, ())
