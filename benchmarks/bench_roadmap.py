@@ -19,7 +19,6 @@ import time
 from dataclasses import dataclass
 
 import numpy as np
-import pinocchio as pin
 
 from dvc_pin import solve_ik
 from dvc_pin.camera import PinholeCamera
@@ -104,7 +103,7 @@ def main() -> None:
     visibility = VisibilityChecker(robot, PinholeCamera.paper(), frame=scene.camera_frame)
     target = np.asarray(scene.targets["pick"], float)
     q_start = np.asarray(scene.configurations["start"], float)
-    pick = pin.SE3(np.diag([-1.0, 1.0, -1.0]), target)
+    pick = scene.pick_pose(target)
     q_goal = solve_ik(robot, scene.tool_frame, pick, scene.configurations["pick"], restarts=10).q
     size = f"{args.vertices} vertices x {args.neighbours} neighbours"
     print(f"bin_picking, {size}, seed {args.seed}, {os.cpu_count()} cores")

@@ -69,3 +69,14 @@ def configurations_in_volume(scene, checker, rng, n, spread):
         if scene.sampling_volume.contains(robot.fk(q, scene.tool_frame).translation) and checker.is_valid(q):
             found.append(q)
     return np.array(found)
+
+
+def dyadic_piece(rng, depth_below, depth=None):
+    """A random piece ``[k/2^depth, (k+1)/2^depth]`` of a segment, as the bisection makes them.
+
+    ``depth`` is drawn in ``[0, depth_below)`` unless given. Returns ``(s0, s1)``.
+    """
+    if depth is None:
+        depth = int(rng.integers(0, depth_below))
+    k = int(rng.integers(0, 2**depth))
+    return k / 2**depth, (k + 1) / 2**depth

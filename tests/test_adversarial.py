@@ -31,6 +31,7 @@ import coal
 import numpy as np
 import pinocchio as pin
 import pytest
+from _geometry import dyadic_piece
 
 import dvc_pin
 from dvc_pin.camera import PinholeCamera
@@ -160,22 +161,21 @@ def test_piece_bounds_and_acceleration_with_the_whole_segments_direction(name, m
                   else rng.uniform(-1.5, 1.5, 3))
         provider = chk.provider(target)
         provider.set_direction(q_b - q_a)
-        depth = int(rng.integers(0, 14))
-        k = int(rng.integers(0, 2**depth))
-        q0 = q_a + (k / 2**depth) * (q_b - q_a)
-        q1 = q_a + ((k + 1) / 2**depth) * (q_b - q_a)
+        s0, s1 = dyadic_piece(rng, 14)
+        q0 = q_a + s0 * (q_b - q_a)
+        q1 = q_a + s1 * (q_b - q_a)
         _, pa = provider.evaluate(q0, ONE, 0.0)
         _, pb = provider.evaluate(q1, ONE, 1.0)
         ell = float(provider.bound(q0, pa, q1, pb, ONE)[0])
         accel = provider.last_accel
         length = _arc_length(chk, q0, q1, target)
-        assert length <= ell * (1 + 1e-9) + 1e-13, (name, trial, depth)
+        assert length <= ell * (1 + 1e-9) + 1e-13, (name, trial, s0, s1)
         s = np.linspace(0.0, 1.0, 41)  # coarse: rounding stays far below the measured value
         p = _path(chk, q0, q1, target, s)
         h = s[1]
         fd = np.linalg.norm(p[2:] - 2 * p[1:-1] + p[:-2], axis=1).max() / h**2
         noise = 1e-13 * max(1.0, np.abs(p).max()) / h**2  # FK rounding, amplified
-        assert fd <= accel * (1 + 2e-3) + noise, (name, trial, depth, fd, accel)
+        assert fd <= accel * (1 + 2e-3) + noise, (name, trial, s0, s1, fd, accel)
         meaningful += accel > 100 * noise
     assert meaningful >= 20
 
@@ -382,9 +382,7 @@ def test_collision_travel_bounds_with_an_offset_base(scene_file, self_collision,
     data = robot.model.createData()
     for trial in range(n_trials):
         q_a, q_b = _segment(robot, rng)
-        depth = int(rng.integers(0, 6)) if trial % 2 else 0
-        k = int(rng.integers(0, 2**depth))
-        s_a, s_b = k / 2**depth, (k + 1) / 2**depth
+        s_a, s_b = dyadic_piece(rng, 6, None if trial % 2 else 0)
         q0, q1 = q_a + s_a * (q_b - q_a), q_a + s_b * (q_b - q_a)
         s = np.linspace(0.0, 1.0, 2001)
         rot = np.empty((len(s), robot.model.njoints, 3, 3))

@@ -10,7 +10,13 @@ import coal
 import numpy as np
 import pinocchio as pin
 import pytest
-from _geometry import configurations_in_volume, random_segments, relative_travel, surface_points
+from _geometry import (
+    configurations_in_volume,
+    dyadic_piece,
+    random_segments,
+    relative_travel,
+    surface_points,
+)
 
 from dvc_pin import (
     BadParameterError,
@@ -417,9 +423,7 @@ def test_tight_envelope_bounds_exceed_measured_travel_on_pieces(name):
     for q_a, q_b in random_segments(robot, rng, 150):
         provider = checker.provider()
         provider.begin_segment(q_a, q_b)
-        depth = int(rng.integers(0, 5))
-        k = int(rng.integers(0, 2**depth))
-        s0, s1 = k / 2**depth, (k + 1) / 2**depth
+        s0, s1 = dyadic_piece(rng, 5)
         qa, qb = q_a + s0 * (q_b - q_a), q_a + s1 * (q_b - q_a)
         _, pa = provider.evaluate(qa, channels)
         _, pb = provider.evaluate(qb, channels)

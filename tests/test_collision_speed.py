@@ -12,7 +12,7 @@ import coal
 import numpy as np
 import pinocchio as pin
 import pytest
-from _geometry import random_segments, relative_travel, surface_points
+from _geometry import dyadic_piece, random_segments, relative_travel, surface_points
 
 from dvc_pin import CollisionChecker, load_robot, load_scene
 from dvc_pin.certifier import Provider, certify
@@ -48,9 +48,7 @@ def test_engine_path_bounds_match_the_plain_path_and_exceed_measured_travel(name
     for q_a, q_b in random_segments(robot, rng, 60):
         provider = checker.provider()
         provider.begin_segment(q_a, q_b)
-        depth = int(rng.integers(0, 6))
-        k = int(rng.integers(0, 2**depth))
-        s0, s1 = k / 2**depth, (k + 1) / 2**depth
+        s0, s1 = dyadic_piece(rng, 6)
         qa, qb = q_a + s0 * (q_b - q_a), q_a + s1 * (q_b - q_a)
         _, fast_a = provider.evaluate(qa, channels, s0)
         _, fast_b = provider.evaluate(qb, channels, s1)

@@ -286,7 +286,6 @@ DENSE = 2000  # steps of the independent dense-sampling oracle, per edge
 
 @pytest.fixture(scope="module")
 def cell():
-    import pinocchio as pin
 
     from dvc_pin import solve_ik
     from dvc_pin.camera import PinholeCamera
@@ -301,7 +300,7 @@ def cell():
     target = np.asarray(scene.targets["pick"], float)
     q_start = np.asarray(scene.configurations["start"], float)
     # the pick command: the 10 cm tool's tip on the target, pointing down, by IK
-    pick = pin.SE3(np.diag([-1.0, 1.0, -1.0]), target)
+    pick = scene.pick_pose(target)
     q_goal = solve_ik(robot, scene.tool_frame, pick, scene.configurations["pick"], restarts=10).q
     return {"scene": scene, "robot": robot, "collision": collision, "visibility": visibility,
             "target": target, "q_start": q_start, "q_goal": q_goal}

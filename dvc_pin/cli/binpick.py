@@ -70,16 +70,11 @@ def register(subparsers) -> None:
 
 
 def _pick_goal(scene, target: np.ndarray, q_start: np.ndarray):
-    """The pick command: the tool's tip on the target, pointing straight down, by IK."""
-    import pinocchio as pin
-
+    """The pick command (:meth:`~dvc_pin.scene.Scene.pick_pose`) solved by IK."""
     from dvc_pin.kinematics.ik import solve_ik
 
-    # tool z (the optical axis) = world -z; tool x = world -x (as the scene's start)
-    rotation = np.diag([-1.0, 1.0, -1.0])
-    pose = pin.SE3(rotation, np.asarray(target, dtype=float))
     q_init = scene.configurations.get("pick", q_start)
-    return solve_ik(scene.robot, scene.tool_frame, pose, q_init, restarts=50, seed=0)
+    return solve_ik(scene.robot, scene.tool_frame, scene.pick_pose(target), q_init, restarts=50, seed=0)
 
 
 def _name(node: int) -> str:

@@ -107,6 +107,16 @@ class Scene:
     base_placement: pin.SE3 = field(default_factory=pin.SE3.Identity)
     checksum: str = ""
 
+    def pick_pose(self, target: Any) -> pin.SE3:
+        """The pick command for ``target``: the tool frame on the point, pointing straight down.
+
+        ``T_world_tool`` with the tool's z (the camera's optical axis, in the bundled cell)
+        along world -z and its x along world -x, as in the scene's ``start``; solve it for
+        the joints with :func:`~dvc_pin.kinematics.solve_ik` on :attr:`tool_frame`.
+        """
+        point = np.asarray(target, dtype=float).reshape(3)
+        return pin.SE3(np.diag([-1.0, 1.0, -1.0]), point)
+
     def obstacle(self, name: str) -> Obstacle:
         """The obstacle called ``name``.
 
