@@ -11,14 +11,13 @@ from dvc_pin.kinematics import camera_chain, load_robot
 from dvc_pin.travel.target import (
     bound_paper,
     bound_tight,
-    bound_tight_and_accel,
     clearance_stays_positive,
-    end_acceleration,
     paper_radii,
     second_order,
     segment_radii,
     velocity_columns,
 )
+from dvc_pin.travel.target_fast import bound_tight_and_accel, end_acceleration
 from dvc_pin.travel.tent import tent_integral
 from dvc_pin.visibility import VisibilityChecker
 

@@ -8,12 +8,8 @@ import numpy as np
 import pinocchio as pin
 
 from dvc_pin.certifier import Provider
-from dvc_pin.travel.target import (
-    bound_tight_and_accel,
-    clearance_stays_positive,
-    end_acceleration,
-    paper_radii,
-)
+from dvc_pin.travel.target import clearance_stays_positive, paper_radii
+from dvc_pin.travel.target_fast import bound_tight_and_accel, end_acceleration
 
 if TYPE_CHECKING:
     from dvc_pin.visibility.checker import VisibilityChecker
