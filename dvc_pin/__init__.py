@@ -3,66 +3,35 @@
 Implements dynamic visibility checking (a target stays inside the camera frustum along
 a joint-space motion) and Schwarzer et al.'s dynamic collision checking on one
 bisection engine, over Pinocchio and coal. Units are metres and radians throughout.
+
+The top level exports what a user calls; everything else stays importable from its
+subpackage (``dvc_pin.certifier``, ``dvc_pin.travel``, ``dvc_pin.errors``, ...), see
+``docs/architecture.md``.
 """
 
-from dvc_pin.camera import Frustum, PinholeCamera
-from dvc_pin.certifier import Certificate, Outcome, Witness, certify
-from dvc_pin.collision import CollisionChecker, CollisionResult, CollisionWitness
-from dvc_pin.errors import (
-    BadParameterError,
-    BadTargetError,
-    BadUrdfError,
-    ConfigurationError,
-    DvcPinError,
-    IKError,
-    MissingPackageError,
-    RoadmapFileError,
-    SceneError,
-    UnknownFrameError,
-    UnknownRobotError,
-)
-from dvc_pin.kinematics import IKResult, JointAxes, Robot, known_robots, load_robot, solve_ik
-from dvc_pin.paper import PaperExperiment, paper_experiments
-from dvc_pin.planning import BuildStats, PlanResult, Roadmap
-from dvc_pin.scene import Obstacle, SamplingVolume, Scene, known_scenes, load_scene
+from dvc_pin.camera import PinholeCamera
+from dvc_pin.collision import CollisionChecker, CollisionResult
+from dvc_pin.errors import DvcPinError
+from dvc_pin.kinematics import Robot, known_robots, load_robot, solve_ik
+from dvc_pin.paper import paper_experiments
+from dvc_pin.planning import PlanResult, Roadmap
+from dvc_pin.scene import Scene, known_scenes, load_scene
 from dvc_pin.visibility import PathVisibilityResult, VisibilityChecker, VisibilityResult
 
-__version__ = "0.1.0"
+__version__ = "0.2.0"
 
 __all__ = [
-    "BadParameterError",
-    "BadTargetError",
-    "BadUrdfError",
-    "BuildStats",
-    "Certificate",
     "CollisionChecker",
     "CollisionResult",
-    "CollisionWitness",
-    "ConfigurationError",
     "DvcPinError",
-    "Frustum",
-    "IKError",
-    "IKResult",
-    "JointAxes",
-    "MissingPackageError",
-    "Obstacle",
-    "Outcome",
-    "PaperExperiment",
     "PathVisibilityResult",
     "PinholeCamera",
     "PlanResult",
     "Roadmap",
-    "RoadmapFileError",
     "Robot",
-    "SamplingVolume",
     "Scene",
-    "SceneError",
-    "UnknownFrameError",
-    "UnknownRobotError",
     "VisibilityChecker",
     "VisibilityResult",
-    "Witness",
-    "certify",
     "known_robots",
     "known_scenes",
     "load_robot",

@@ -18,13 +18,8 @@ from _geometry import (
     surface_points,
 )
 
-from dvc_pin import (
-    BadParameterError,
-    CollisionChecker,
-    ConfigurationError,
-    load_robot,
-    load_scene,
-)
+from dvc_pin import CollisionChecker, load_robot, load_scene
+from dvc_pin.errors import BadParameterError, ConfigurationError
 from dvc_pin.travel.body import hop_lengths, path_joints, support_points
 from dvc_pin.travel.tent import tent_integral
 

@@ -6,7 +6,9 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from dvc_pin import IKError, IKResult, solve_ik
+from dvc_pin import solve_ik
+from dvc_pin.errors import IKError
+from dvc_pin.kinematics import IKResult
 from dvc_pin.errors import BadParameterError, ConfigurationError, DvcPinError, UnknownFrameError
 
 

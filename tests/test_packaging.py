@@ -51,9 +51,13 @@ def test_wheel_in_a_fresh_venv_loads_irb6600(tmp_path):
         "print(data_dir('scenes'))\n"
         "r = dvc_pin.load_robot('irb6600')\n"
         "print(r.fk(np.zeros(6), 'tool0').translation)\n"
+        "import importlib.resources as ir, importlib.metadata as md\n"
+        "print(ir.files('dvc_pin').joinpath('py.typed').is_file(), md.version('dvc_pin') == dvc_pin.__version__)\n"
     )
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}  # the wheel, not a checkout
     result = subprocess.run(
-        [str(python), "-c", script], capture_output=True, text=True, cwd=tmp_path, check=False
+        [str(python), "-c", script], capture_output=True, text=True, cwd=tmp_path, check=False,
+        env=env,
     )
     assert result.returncode == 0, result.stderr
     lines = result.stdout.splitlines()
@@ -61,3 +65,4 @@ def test_wheel_in_a_fresh_venv_loads_irb6600(tmp_path):
     assert "_data" in lines[1] and lines[1].startswith(str(env_dir))
     assert "_data" in lines[2]
     assert "1.662" in lines[3]
+    assert lines[4] == "True True"  # py.typed ships; one version source

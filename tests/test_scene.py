@@ -11,7 +11,8 @@ import pinocchio as pin
 import pytest
 from _geometry import configurations_in_volume
 
-from dvc_pin import CollisionChecker, SceneError, known_scenes, load_scene
+from dvc_pin import CollisionChecker, known_scenes, load_scene
+from dvc_pin.errors import SceneError
 from dvc_pin.camera import PinholeCamera
 
 DATA = Path(__file__).parent / "data"
