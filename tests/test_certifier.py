@@ -44,7 +44,7 @@ def test_clear_segment_is_certified():
     assert result.certified and result.outcome is Outcome.CERTIFIED
     assert result.witness is None
     assert result.evaluations >= 1 and result.samples >= 2
-    assert result.min_clearance == pytest.approx(0.9 - np.sin(0.5))
+    assert result.min_sampled_clearance == pytest.approx(0.9 - np.sin(0.5))
 
 
 def test_crossing_segment_fails_with_witness():
@@ -128,3 +128,8 @@ def test_soundness_against_dense_sampling():
             assert not result.certified
         if result.certified:
             assert dense > 0
+            # the certified clearance bound: below the true minimum, positive, below the samples
+            assert 0.0 < result.clearance_lower_bound <= dense + 1e-12
+            assert result.clearance_lower_bound <= result.min_sampled_clearance
+        else:
+            assert np.isnan(result.clearance_lower_bound)

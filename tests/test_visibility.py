@@ -128,7 +128,13 @@ def test_sound_against_dense_sampling_including_grazing(name, n, seed, derivativ
             assert not result.visible, (q_a, q_b, target)
         if result.visible:
             assert (d > 0).all()
-            assert result.min_clearance > chk.tolerance and result.witness is None
+            assert result.min_sampled_clearance > chk.tolerance and result.witness is None
+            # the certified lower bound holds at every dense sample
+            assert 0.0 <= result.clearance_lower_bound <= d.min() + 1e-12
+            assert result.clearance_lower_bound <= result.min_sampled_clearance
+        else:
+            assert np.isnan(result.clearance_lower_bound)
+        if result.visible:
             counts["visible"] += 1
         else:
             counts["not visible"] += 1
@@ -208,7 +214,7 @@ def test_result_fields_and_record(checker):
     assert len(r.certificate.tree) == r.evaluations
     r3 = checker.check(e3.q_start, e3.q_end, e3.target)
     assert not r3.visible and r3.reason == "left the view"
-    assert 0 < r3.witness.s < 1 and r3.min_clearance <= 0
+    assert 0 < r3.witness.s < 1 and r3.min_sampled_clearance <= 0
     assert r3.face.startswith("y_max")
     assert checker.image_point(r3.witness.q, e3.target)[1] >= 240
 

@@ -25,6 +25,20 @@ halves shrink, every sound bound shrinks with them while ``d_a + d_b - 2t`` stay
 certified. The engine never answers "certified" unless every channel passed Eq. (1) on
 every piece of a partition of ``[0, 1]``.
 
+**A certified lower bound on the clearance.** Let the true clearance of a channel be
+``δ(s)``; the provider's ``d`` is a lower bound of it at the samples, and ``δ`` changes
+no faster than the relevant point travels (a point that moves by ``x`` changes its
+distance to anything by at most ``x``). On a piece ``[a, b]`` with travel bound ``ℓ``,
+for every ``s`` in it ``δ(s) >= δ(a) - ℓ(a, s)`` and ``δ(s) >= δ(b) - ℓ(s, b)`` with
+``ℓ(a, s) + ℓ(s, b) <= ℓ``, so
+
+    δ(s) >= max(d_a - ℓ(a, s), d_b - (ℓ - ℓ(a, s))) >= (d_a + d_b - ℓ) / 2.
+
+On a piece where Eq. (1) held this is more than the threshold ``t``; the minimum over
+the pieces of a certified partition (and over the channels) is
+``Certificate.clearance_lower_bound``, a bound for the whole motion — unlike
+``min_sampled_clearance``, which only says what the samples saw.
+
 The provider's contract, with the optional ``begin_segment`` and ``second_test``, is
 stated once, in :class:`~dvc_pin.certifier.provider.Provider`.
 """
@@ -32,6 +46,7 @@ stated once, in :class:`~dvc_pin.certifier.provider.Provider`.
 from __future__ import annotations
 
 import enum
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
@@ -87,7 +102,16 @@ class Certificate:
         outcome: why it ended.
         evaluations: Eq. (1) tests, one per (sub-segment, channel): the paper's measure.
         samples: configurations the provider evaluated (each a kinematics call).
-        min_clearance: smallest clearance seen at any sample, over all channels.
+        min_sampled_clearance: the smallest clearance at the samples the bisection
+            happened to evaluate, over all channels [m]. It is an *upper estimate* of the
+            true minimum along the motion, not a certificate: the motion may come closer
+            between samples.
+        clearance_lower_bound: a certified lower bound on every channel's clearance at
+            every ``s`` in [0, 1] [m] when ``certified`` (NaN otherwise). On a piece
+            ``[a, b]`` where channel ``c`` passed Eq. (1), ``d_c(s) >= (d_c(a) + d_c(b) -
+            ℓ_c(a, b)) / 2`` (see :func:`certify`); the minimum over the partition's
+            pieces and the channels bounds the whole motion. A piece closed by the
+            provider's second test contributes the threshold it proved.
         witness: where it failed (None when certified; for the cap, the sample of
             smallest clearance on the segment being split).
         max_depth: deepest bisection level reached.
@@ -101,12 +125,24 @@ class Certificate:
     outcome: Outcome
     evaluations: int
     samples: int
-    min_clearance: float
+    min_sampled_clearance: float
     witness: Witness | None
     max_depth: int
     tree: tuple[TreeNode, ...] | None = None
     second_tests: int = 0
     second_certified: int = 0
+    clearance_lower_bound: float = float("nan")
+
+    @property
+    def min_clearance(self) -> float:
+        """Deprecated alias of :attr:`min_sampled_clearance` (a sampled value, not a bound)."""
+        warnings.warn(
+            "Certificate.min_clearance is the smallest *sampled* clearance; use "
+            "min_sampled_clearance (or clearance_lower_bound for a certified bound)",
+            DeprecationWarning,
+            stacklevel=2,
+        )
+        return self.min_sampled_clearance
 
 
 def _failure_outcome(clearance: float, threshold: float) -> Outcome:
@@ -178,6 +214,7 @@ def certify(
     min_clearance = np.inf
     second_tests = 0
     second_certified = 0
+    lower_bound = np.inf
 
     def failed(s: float, q: np.ndarray, chans: np.ndarray, d: np.ndarray, outcome=None) -> Certificate:
         k = int(np.argmin(d))
@@ -187,7 +224,7 @@ def certify(
             outcome=outcome or _failure_outcome(float(d[k]), threshold),
             evaluations=evaluations,
             samples=samples,
-            min_clearance=float(min(min_clearance, d[k])),
+            min_sampled_clearance=float(min(min_clearance, d[k])),
             witness=Witness(float(s), q.copy(), channel, provider.channel_name(channel), float(d[k])),
             max_depth=max_depth,
             tree=tuple(tree) if tree is not None else None,
@@ -196,7 +233,8 @@ def certify(
         )
 
     if channels.size == 0:
-        return Certificate(True, Outcome.CERTIFIED, 0, 0, np.inf, None, 0, () if record else None)
+        return Certificate(True, Outcome.CERTIFIED, 0, 0, np.inf, None, 0, () if record else None,
+                           clearance_lower_bound=np.inf)
 
     evaluate = provider.evaluate
     bound = provider.bound
@@ -229,8 +267,18 @@ def certify(
         room = da + db
         if two_t:
             room -= two_t
-        open_mask = ~(ell < room)
+        slack = room - ell
+        open_mask = ~(slack > 0.0)
         n_open = count_nonzero(open_mask)
+        # Clearance lower bound of the channels Eq. (1) closes here: (d_a + d_b - ℓ)/2.
+        if n_open == 0:
+            low = 0.5 * float(slack.min()) + threshold
+            if low < lower_bound:
+                lower_bound = low
+        elif n_open != n_chans:
+            low = 0.5 * float(slack[~open_mask].min()) + threshold
+            if low < lower_bound:
+                lower_bound = low
         if n_open and extra_test is not None:
             idx = np.flatnonzero(open_mask)
             closed = np.asarray(extra_test(qa, pa, qb, pb, chans[idx], threshold), dtype=bool)
@@ -240,6 +288,9 @@ def certify(
                 second_certified += n_closed
                 open_mask[idx[closed]] = False
                 n_open -= n_closed
+                low = max(0.5 * float(slack[idx[closed]].min()) + threshold, threshold)
+                if low < lower_bound:
+                    lower_bound = low
         if tree is not None:
             tree.append(TreeNode(s0, s1, depth, int(n_chans), int(n_chans - n_open)))
         if n_open == 0:
@@ -273,10 +324,11 @@ def certify(
         outcome=Outcome.CERTIFIED,
         evaluations=evaluations,
         samples=samples,
-        min_clearance=float(min_clearance),
+        min_sampled_clearance=float(min_clearance),
         witness=None,
         max_depth=max_depth,
         tree=tuple(tree) if tree is not None else None,
         second_tests=second_tests,
         second_certified=second_certified,
+        clearance_lower_bound=float(lower_bound),
     )

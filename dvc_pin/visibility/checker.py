@@ -267,7 +267,7 @@ class VisibilityChecker:
             visible=cert.certified,
             evaluations=cert.evaluations,
             kinematics_calls=provider.calls,
-            min_clearance=cert.min_clearance,
+            min_sampled_clearance=cert.min_sampled_clearance,
             witness=cert.witness,
             face=face,
             reason=reason,
@@ -304,6 +304,6 @@ class VisibilityChecker:
             segments=tuple(results),
             evaluations=sum(r.evaluations for r in results),
             kinematics_calls=sum(r.kinematics_calls for r in results),
-            min_clearance=min(r.min_clearance for r in results),
+            min_sampled_clearance=min(r.min_sampled_clearance for r in results),
             reason=results[-1].reason if failed is not None else IN_VIEW,
         )

@@ -2,11 +2,21 @@
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass
 
 from dvc_pin.certifier import Certificate, Outcome, Witness
 
 __all__ = ["PathVisibilityResult", "VisibilityResult"]
+
+
+def _deprecated_min_clearance() -> None:
+    warnings.warn(
+        "min_clearance is the smallest *sampled* clearance; use min_sampled_clearance "
+        "(or clearance_lower_bound for a certified bound)",
+        DeprecationWarning,
+        stacklevel=3,
+    )
 
 
 @dataclass(frozen=True, eq=False)
@@ -19,7 +29,12 @@ class VisibilityResult:
             every piece).
         evaluations: tests of Eq. (1) (the paper's measure).
         kinematics_calls: FK (+ Jacobian) evaluations (the real cost).
-        min_clearance: smallest clearance ``d`` seen at a sample [m] (negative: outside).
+        min_sampled_clearance: smallest clearance ``d`` at the samples the bisection
+            took [m] (negative: outside). Not a bound: the target may come closer to the
+            border between samples.
+        clearance_lower_bound: when visible, a certified lower bound on the target's
+            distance to the frustum's boundary along the whole motion [m]
+            (:attr:`~dvc_pin.certifier.Certificate.clearance_lower_bound`); NaN otherwise.
         witness: when not visible, where: ``s`` in [0, 1], the configuration ``q``,
             the clearance there; None when visible.
         face: the frustum face nearest the target at the witness (e.g. ``"x_min (-320 px)"``).
@@ -34,12 +49,23 @@ class VisibilityResult:
     visible: bool
     evaluations: int
     kinematics_calls: int
-    min_clearance: float
+    min_sampled_clearance: float
     witness: Witness | None
     face: str | None
     reason: str
     certificate: Certificate
     derivative_tests: int = 0
+
+    @property
+    def clearance_lower_bound(self) -> float:
+        """A certified lower bound on the clearance along the motion [m] (NaN unless visible)."""
+        return self.certificate.clearance_lower_bound
+
+    @property
+    def min_clearance(self) -> float:
+        """Deprecated alias of :attr:`min_sampled_clearance` (a sampled value, not a bound)."""
+        _deprecated_min_clearance()
+        return self.min_sampled_clearance
 
     @property
     def outcome(self) -> Outcome:
@@ -58,7 +84,9 @@ class PathVisibilityResult:
         segments: the results of the segments checked, in order (the check stops at
             the first failure).
         evaluations, kinematics_calls: totals over the checked segments.
-        min_clearance: smallest clearance seen [m].
+        min_sampled_clearance: smallest clearance at any segment's samples [m].
+        clearance_lower_bound: when visible, a certified lower bound on the clearance
+            along the whole path [m] (the smallest of the segments'); NaN otherwise.
         reason: the failing segment's reason, or "stays in view".
     """
 
@@ -67,8 +95,21 @@ class PathVisibilityResult:
     segments: tuple[VisibilityResult, ...]
     evaluations: int
     kinematics_calls: int
-    min_clearance: float
+    min_sampled_clearance: float
     reason: str
+
+    @property
+    def clearance_lower_bound(self) -> float:
+        """A certified lower bound on the clearance along the path [m] (NaN unless visible)."""
+        if not self.visible:
+            return float("nan")
+        return min(r.clearance_lower_bound for r in self.segments)
+
+    @property
+    def min_clearance(self) -> float:
+        """Deprecated alias of :attr:`min_sampled_clearance` (a sampled value, not a bound)."""
+        _deprecated_min_clearance()
+        return self.min_sampled_clearance
 
     @property
     def witness(self) -> Witness | None:
