@@ -93,3 +93,8 @@ class IKError(DvcPinError, RuntimeError):
 
 class RoadmapFileError(DvcPinError, ValueError):
     """A saved roadmap that is truncated, corrupt, or built for another robot, scene or setup."""
+
+
+class GeometryError(DvcPinError, ValueError):
+    """A shape or placement that cannot give true distances (a negative size, a scaled
+    rotation, NaN vertices, a flat mesh used as a solid, no geometry at all)."""
