@@ -96,5 +96,8 @@ class RoadmapFileError(DvcPinError, ValueError):
 
 
 class GeometryError(DvcPinError, ValueError):
-    """A shape or placement that cannot give true distances (a negative size, a scaled
-    rotation, NaN vertices, a flat mesh used as a solid, no geometry at all)."""
+    """A shape or placement that cannot give true distances.
+
+    A negative or zero size, a scaled or mirrored rotation, NaN vertices, a flat mesh used
+    as a solid, no geometry at all.
+    """
