@@ -37,6 +37,10 @@ __all__ = [
     "KINDS",
     "check_placement",
     "check_shape",
+    "geometry_model_from_spec",
+    "geometry_model_spec",
+    "geometry_objects_digest",
+    "mesh_arrays",
     "placement_digest",
     "shape_digest",
     "shape_from_spec",
@@ -265,3 +269,53 @@ def placement_digest(placement: pin.SE3) -> bytes:
     h = hashlib.sha256()
     _update(h, placement.homogeneous)
     return h.digest()
+
+
+# ------------------------------------------------------------- geometry models
+def geometry_model_spec(geometry_model: pin.GeometryModel) -> list[dict[str, Any]]:
+    """A compact, exact description of a Pinocchio ``GeometryModel`` (see :func:`shape_spec`).
+
+    Each object keeps its name, parent joint and frame, placement, shape and the mesh
+    attributes a viewer reads (path, scale, colour, material override).
+    """
+    out = []
+    for g in geometry_model.geometryObjects:
+        out.append({
+            "name": g.name,
+            "parent_joint": int(g.parentJoint),
+            "parent_frame": int(g.parentFrame),
+            "placement": np.array(g.placement.homogeneous, dtype=float),
+            "shape": shape_spec(g.geometry),
+            "mesh_path": str(g.meshPath),
+            "mesh_scale": np.array(g.meshScale, dtype=float),
+            "mesh_color": np.array(g.meshColor, dtype=float),
+            "override_material": bool(g.overrideMaterial),
+        })
+    return out
+
+
+def geometry_model_from_spec(spec: list[dict[str, Any]]) -> pin.GeometryModel:
+    """The ``GeometryModel`` a :func:`geometry_model_spec` describes."""
+    model = pin.GeometryModel()
+    for item in spec:
+        placement = pin.SE3(item["placement"])
+        g = pin.GeometryObject(
+            item["name"], item["parent_joint"], item["parent_frame"], placement,
+            shape_from_spec(item["shape"]), item["mesh_path"], item["mesh_scale"],
+            item["override_material"], item["mesh_color"],
+        )
+        model.addGeometryObject(g)
+    return model
+
+
+def geometry_objects_digest(h: Any, objects: Any) -> None:
+    """Feed ``h`` (a hashlib object) with every verdict-relevant number of ``objects``.
+
+    Names, parent joints, parent frames, placements and shapes, in order (mesh paths,
+    scales and colours do not matter: the shape's vertices are hashed as loaded).
+    """
+    for g in objects:
+        h.update(str(g.name).encode())
+        h.update(f"{int(g.parentJoint)}/{int(g.parentFrame)}".encode())
+        h.update(placement_digest(g.placement))
+        h.update(shape_digest(g.geometry))

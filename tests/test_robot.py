@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import pickle
 
+import coal
 import numpy as np
 import pinocchio as pin
 import pytest
@@ -17,6 +18,7 @@ from dvc_pin.errors import (
     UnknownFrameError,
     UnknownRobotError,
 )
+from dvc_pin.shapes import shape_digest
 
 
 @pytest.mark.parametrize("name", ["ur5", "ur10", "panda"])
@@ -90,6 +92,45 @@ def test_robot_pickles(irb6600):
     clone = pickle.loads(pickle.dumps(irb6600))
     q = np.full(6, 0.3)
     np.testing.assert_allclose(clone.fk(q, "tool0").homogeneous, irb6600.fk(q, "tool0").homogeneous)
+
+
+@pytest.mark.parametrize("name", ["ur5", "panda"])
+def test_mesh_robots_pickle_compactly_and_exactly(name, request):
+    robot = request.getfixturevalue(name)
+    blob = pickle.dumps(robot)
+    assert len(blob) < 8e6  # Pinocchio's own serialisation: 186 MB (UR5), 255 MB (Panda)
+    clone = pickle.loads(blob)
+    assert clone.fingerprint() == robot.fingerprint()
+    for a, b in zip(robot.collision_model.geometryObjects, clone.collision_model.geometryObjects,
+                    strict=True):
+        assert a.name == b.name and a.parentJoint == b.parentJoint
+        assert shape_digest(a.geometry) == shape_digest(b.geometry)
+    assert clone.visual_model.ngeoms == robot.visual_model.ngeoms
+
+
+def test_fingerprint_sees_every_edit_that_changes_a_verdict(ur5):
+    base = ur5.fingerprint()
+    assert ur5.copy().fingerprint() == base
+    framed = ur5.copy()
+    framed.add_frame("cam", "tool0", pin.SE3(np.eye(3), np.array([0.0, 0.0, 0.05])))
+    assert framed.fingerprint() != base
+    moved = ur5.copy()
+    lift = pin.SE3(np.eye(3), np.array([0.0, 0.0, 0.1]))
+    moved.model.jointPlacements[1] = lift * moved.model.jointPlacements[1]
+    assert moved.fingerprint() != base
+    bodied = ur5.copy()
+    bodied.collision_model.addGeometryObject(
+        pin.GeometryObject("camera_body", 6, 0, pin.SE3.Identity(), coal.Box(0.1, 0.1, 0.1)))
+    assert bodied.fingerprint() != base
+    limited = ur5.copy()
+    upper = limited.model.upperPositionLimit.copy()
+    upper[0] = 1.0
+    limited.model.upperPositionLimit = upper
+    assert limited.fingerprint() != base
+    # what does not change a verdict does not change it: colours
+    recoloured = ur5.copy()
+    recoloured.collision_model.geometryObjects[0].meshColor = np.array([1.0, 0.0, 0.0, 1.0])
+    assert recoloured.fingerprint() == base
 
 
 # ----------------------------------------------------------------- bad input

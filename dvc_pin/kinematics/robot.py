@@ -13,6 +13,7 @@ the robot's base (Pinocchio's world) frame, ``T_base_frame``.
 from __future__ import annotations
 
 import copy
+import hashlib
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -22,6 +23,12 @@ import pinocchio as pin
 
 from dvc_pin.errors import BadParameterError, BadUrdfError, ConfigurationError, UnknownFrameError
 from dvc_pin.kinematics.axes import PRISMATIC, REVOLUTE, is_revolute, world_axes
+from dvc_pin.shapes import (
+    geometry_model_from_spec,
+    geometry_model_spec,
+    geometry_objects_digest,
+    placement_digest,
+)
 
 __all__ = ["JointAxes", "Robot"]
 
@@ -252,19 +259,51 @@ class Robot:
             package_dirs=self.package_dirs,
         )
 
-    def __reduce__(self):  # pickling, for process pools
+    def __reduce__(self):
+        """Pickle compactly and exactly: the model, and geometry as shape specs.
+
+        Meshes travel as vertex and triangle arrays (:func:`dvc_pin.shapes.shape_spec`),
+        not as Pinocchio's serialisation of their bounding-volume trees: a UR5 pickles to
+        a few MB instead of 186 MB, and the unpickled robot has the same
+        :meth:`fingerprint`.
+        """
         return (
             _rebuild_robot,
             (
                 self.name,
                 self.model,
-                self.collision_model,
-                self.visual_model,
+                geometry_model_spec(self.collision_model),
+                geometry_model_spec(self.visual_model),
                 self.urdf_path,
                 self.srdf_path,
                 self.package_dirs,
             ),
         )
+
+    def fingerprint(self) -> str:
+        """sha256 (hex) of everything about the robot that a certified verdict depends on.
+
+        The kinematic model as it is now (joint kinds, parents, placements — so a moved
+        base counts —, position limits, every frame's placement — so an added camera
+        frame counts), the collision geometry as loaded or edited (each object's name,
+        parent, placement and shape, vertices included) and the SRDF's content. Visual
+        geometry and names of files do not count: two robots with equal fingerprints
+        give the same verdicts.
+        """
+        model = self.model
+        h = hashlib.sha256(b"dvc_pin.robot/1")
+        for j in range(1, model.njoints):
+            h.update(f"{model.names[j]}|{model.joints[j].shortname()}|{int(model.parents[j])}".encode())
+            h.update(placement_digest(model.jointPlacements[j]))
+        h.update(np.ascontiguousarray(model.lowerPositionLimit, dtype="<f8").tobytes())
+        h.update(np.ascontiguousarray(model.upperPositionLimit, dtype="<f8").tobytes())
+        for frame in model.frames:
+            h.update(f"{frame.name}|{int(frame.parentJoint)}|{int(frame.parentFrame)}".encode())
+            h.update(placement_digest(frame.placement))
+        geometry_objects_digest(h, self.collision_model.geometryObjects)
+        if self.srdf_path is not None and Path(self.srdf_path).is_file():
+            h.update(Path(self.srdf_path).read_bytes())
+        return h.hexdigest()
 
     def __repr__(self) -> str:
         return (
@@ -273,12 +312,12 @@ class Robot:
         )
 
 
-def _rebuild_robot(name, model, collision_model, visual_model, urdf_path, srdf_path, package_dirs):
+def _rebuild_robot(name, model, collision_spec, visual_spec, urdf_path, srdf_path, package_dirs):
     return Robot(
         name,
         model,
-        collision_model,
-        visual_model,
+        geometry_model_from_spec(collision_spec),
+        geometry_model_from_spec(visual_spec),
         urdf_path=urdf_path,
         srdf_path=srdf_path,
         package_dirs=package_dirs,
