@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import pickle
+from pathlib import Path
 
 import coal
 import numpy as np
@@ -15,6 +16,7 @@ from dvc_pin.errors import (
     BadUrdfError,
     ConfigurationError,
     DvcPinError,
+    GeometryError,
     UnknownFrameError,
     UnknownRobotError,
 )
@@ -134,6 +136,20 @@ def test_fingerprint_sees_every_edit_that_changes_a_verdict(ur5):
 
 
 # ----------------------------------------------------------------- bad input
+@pytest.mark.parametrize("rotation", [100 * np.eye(3), np.diag([1.0, 1.0, -1.0]),
+                                      np.array([[1.0, 0.2, 0], [0, 1, 0], [0, 0, 1]])],
+                         ids=["scaled", "mirrored", "sheared"])
+def test_add_frame_refuses_a_placement_that_is_not_rigid(ur5, rotation):
+    robot = ur5.copy()
+    with pytest.raises(GeometryError, match="not a rotation"):
+        robot.add_frame("camera", "tool0", pin.SE3(rotation, np.zeros(3)))
+    nan = pin.SE3.Identity()
+    nan.translation = np.array([np.nan, 0.0, 0.0])
+    with pytest.raises(GeometryError, match="not finite"):
+        robot.add_frame("camera", "tool0", nan)
+    assert "camera" not in robot.frame_names
+
+
 def test_unknown_robot_lists_known_names():
     with pytest.raises(UnknownRobotError) as info:
         dvc_pin.load_robot("irb9999")
@@ -216,6 +232,46 @@ def test_missing_mesh(tmp_path):
     with pytest.raises(BadUrdfError, match="gone.stl") as info:
         dvc_pin.load_robot(path)
     assert "'b'" in str(info.value)
+
+
+@pytest.mark.parametrize(
+    ("geometry", "message"),
+    [
+        ('<box size="-0.1 0.2 0.2"/>', "box size"),
+        ('<box size="0 0.2 0.2"/>', "box size"),
+        ('<cylinder radius="-0.05" length="0.3"/>', "cylinder radius"),
+        ('<cylinder radius="0.05" length="0"/>', "cylinder length"),
+        ('<sphere radius="0"/>', "sphere radius"),
+    ],
+    ids=["negative-box", "zero-box", "negative-radius", "zero-length", "zero-sphere"],
+)
+def test_geometry_that_cannot_be_right_is_refused(tmp_path, geometry, message):
+    limit = '<limit lower="-1" upper="1" velocity="1" effort="1"/>'
+    path = tmp_path / "bad.urdf"
+    element = f"<collision><geometry>{geometry}</geometry></collision>"
+    path.write_text(_TWO_LINKS.format(kind="revolute", limit=limit, geometry=element))
+    with pytest.raises(BadUrdfError, match=message) as info:
+        dvc_pin.load_robot(path)
+    assert "'b'" in str(info.value) and "positive" in str(info.value)
+
+
+def test_zero_mesh_scale_and_nan_vertices_are_refused(tmp_path):
+    limit = '<limit lower="-1" upper="1" velocity="1" effort="1"/>'
+    stl = tmp_path / "part.stl"
+    stl.write_bytes(Path(__file__).with_name("data").joinpath("part.stl").read_bytes())
+    path = tmp_path / "scaled.urdf"
+    element = f'<collision><geometry><mesh filename="{stl}" scale="0 0 0"/></geometry></collision>'
+    path.write_text(_TWO_LINKS.format(kind="revolute", limit=limit, geometry=element))
+    with pytest.raises(BadUrdfError, match="scale"):
+        dvc_pin.load_robot(path)
+    nan_stl = tmp_path / "nan.stl"
+    nan_stl.write_text("solid x\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex nan 0 0\n"
+                       "vertex 0 1 0\nendloop\nendfacet\nendsolid x\n")
+    path = tmp_path / "nan.urdf"
+    element = f'<collision><geometry><mesh filename="{nan_stl}"/></geometry></collision>'
+    path.write_text(_TWO_LINKS.format(kind="revolute", limit=limit, geometry=element))
+    with pytest.raises(BadUrdfError, match="non-finite"):
+        dvc_pin.load_robot(path)
 
 
 def test_a_valid_urdf_file_loads(tmp_path):

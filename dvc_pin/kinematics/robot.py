@@ -24,6 +24,7 @@ import pinocchio as pin
 from dvc_pin.errors import BadParameterError, BadUrdfError, ConfigurationError, UnknownFrameError
 from dvc_pin.kinematics.axes import PRISMATIC, REVOLUTE, is_revolute, world_axes
 from dvc_pin.shapes import (
+    check_placement,
     geometry_model_from_spec,
     geometry_model_spec,
     geometry_objects_digest,
@@ -160,13 +161,18 @@ class Robot:
 
         Returns:
             The new frame's index.
+
+        Raises:
+            BadParameterError: ``placement`` is not an ``SE3``, or ``name`` exists.
+            GeometryError: ``placement`` is not finite or its rotation is not a rotation
+                (scaled, sheared, mirrored).
+            UnknownFrameError: ``parent_frame`` does not exist.
         """
         if not isinstance(placement, pin.SE3):
             raise BadParameterError(
                 f"placement must be a pinocchio.SE3 (T_parent_new), not {type(placement).__name__}"
             )
-        if not np.all(np.isfinite(placement.homogeneous)):
-            raise BadParameterError(f"placement of frame {name!r} is not finite")
+        check_placement(placement, f"frame {name!r} on {parent_frame!r}")  # a rigid motion
         if self.model.existFrame(name):
             raise BadParameterError(f"frame {name!r} exists already; choose another name")
         parent_id = self.frame_id(parent_frame)

@@ -9,12 +9,15 @@ mesh) is reported by name as a :class:`~dvc_pin.errors.BadUrdfError`.
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
+import numpy as np
 import pinocchio as pin
 
 from dvc_pin._resources import data_dir, example_robot_data_share
-from dvc_pin.errors import BadUrdfError, MissingPackageError, UnknownRobotError
+from dvc_pin.errors import BadUrdfError, GeometryError, MissingPackageError, UnknownRobotError
 from dvc_pin.kinematics.robot import Robot
+from dvc_pin.shapes import check_shape
 
 __all__ = ["known_robots", "load_robot"]
 
@@ -104,14 +107,53 @@ def _validate_urdf(path: Path, package_dirs: tuple[str, ...]) -> None:
         for kind, elements in (("collision", link.collisions), ("visual", link.visuals)):
             for element in elements:
                 geometry = element.geometry
+                _check_urdf_primitive(path, link.name, kind, geometry)
                 mesh = getattr(geometry, "mesh", None) if geometry is not None else None
                 if mesh is None:
                     continue
+                scale = np.atleast_1d(np.asarray(mesh.scale if mesh.scale is not None else 1.0,
+                                                 dtype=float))
+                if not (np.all(np.isfinite(scale)) and np.all(scale != 0.0)):
+                    raise BadUrdfError(
+                        f"{path}: the {kind} mesh {mesh.filename!r} of link {link.name!r} has scale "
+                        f"{scale.tolist()}; every factor must be finite and non-zero"
+                    )
                 if _resolve_mesh(mesh.filename, path.parent, package_dirs) is None:
                     raise BadUrdfError(
                         f"{path}: the {kind} mesh {mesh.filename!r} of link {link.name!r} cannot "
                         f"be found (package_dirs: {list(package_dirs) or 'none'})"
                     )
+
+
+def _check_urdf_primitive(path: Path, link: str, kind: str, geometry: Any) -> None:
+    """Box sizes, radii and lengths must be positive: coal takes a negative size as given."""
+    if geometry is None:
+        return
+    sizes: dict[str, Any] = {}
+    if getattr(geometry, "box", None) is not None:
+        sizes = {"box size": geometry.box.size}
+    elif getattr(geometry, "cylinder", None) is not None:
+        sizes = {"cylinder radius": geometry.cylinder.radius, "cylinder length": geometry.cylinder.length}
+    elif getattr(geometry, "sphere", None) is not None:
+        sizes = {"sphere radius": geometry.sphere.radius}
+    for what, value in sizes.items():
+        arr = np.atleast_1d(np.asarray(value if value is not None else np.nan, dtype=float))
+        if not (np.all(np.isfinite(arr)) and np.all(arr > 0.0)):
+            raise BadUrdfError(
+                f"{path}: the {kind} {what} of link {link!r} is {arr.tolist()}; sizes, radii and "
+                "lengths must be positive and finite [m]"
+            )
+
+
+def _check_loaded_geometry(path: Path, model: pin.Model, geometry_model: pin.GeometryModel,
+                           kind: str) -> None:
+    """Every shape Pinocchio built must be a valid coal shape (e.g. no NaN vertices)."""
+    for g in geometry_model.geometryObjects:
+        link = model.frames[g.parentFrame].name if g.parentFrame < len(model.frames) else "?"
+        try:
+            check_shape(g.geometry, f"{path}: the {kind} geometry {g.name!r} of link {link!r}")
+        except GeometryError as exc:
+            raise BadUrdfError(str(exc)) from None
 
 
 def load_robot(name_or_path: str | Path, *, package_dirs: list[str] | None = None) -> Robot:
@@ -172,6 +214,8 @@ def load_robot(name_or_path: str | Path, *, package_dirs: list[str] | None = Non
         raise BadUrdfError(f"Pinocchio cannot load {urdf_path}: {exc}") from None
     if model.nq == 0:
         raise BadUrdfError(f"{urdf_path}: the robot has no moving joint")
+    _check_loaded_geometry(urdf_path, model, collision_model, "collision")
+    _check_loaded_geometry(urdf_path, model, visual_model, "visual")
     return Robot(
         name,
         model,
