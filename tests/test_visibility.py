@@ -346,3 +346,52 @@ def test_checker_pickles(checker):
     a = checker.check(e1.q_start, e1.q_end, e1.target)
     b = clone.check(e1.q_start, e1.q_end, e1.target)
     assert (a.visible, a.evaluations) == (b.visible, b.evaluations)
+
+
+def test_one_checker_shared_by_threads_gives_the_serial_answers(ur5):
+    """Per-check providers and per-thread Pinocchio Data: threads never share scratch state."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    chk = VisibilityChecker(ur5, CAMERA, derivative_test=True)
+    rng = np.random.default_rng(21)
+    cases = [(q_a, q_b, target) for q_a, q_b, target, _kind, _s0 in _cases(ur5, chk, rng, 60)]
+
+    def run(case):
+        r = chk.check(*case)
+        return (r.visible, r.evaluations, r.kinematics_calls, r.reason,
+                None if r.witness is None else r.witness.s)
+
+    serial = [run(c) for c in cases]
+    with ThreadPoolExecutor(max_workers=4) as pool:
+        for _ in range(3):
+            assert list(pool.map(run, cases)) == serial
+    assert 0 < sum(v[0] for v in serial) < len(serial)
+
+
+_ONE_JOINT = """<robot name="one">
+  <link name="base"/>
+  <link name="arm"><collision><geometry><box size="0.1 0.1 0.5"/></geometry></collision></link>
+  <link name="tool0"/>
+  <joint name="j1" type="revolute"><parent link="base"/><child link="arm"/><axis xyz="0 0 1"/>
+    <limit lower="-3" upper="3" velocity="1" effort="1"/></joint>
+  <joint name="t" type="fixed"><parent link="arm"/><child link="tool0"/>
+    <origin xyz="0.5 0 0.3" rpy="0 1.5708 0"/></joint>
+</robot>"""
+
+
+def test_a_one_joint_robot_is_checked_like_any_other(tmp_path):
+    from dvc_pin import load_robot
+
+    path = tmp_path / "one.urdf"
+    path.write_text(_ONE_JOINT)
+    robot = load_robot(path)
+    chk = VisibilityChecker(robot, CAMERA)
+    target = np.array([2.0, 0.3, 0.3])
+    s = np.linspace(0.0, 1.0, 2001)
+    verdicts = []
+    for q_b in (0.05, 0.5, 2.0):
+        result = chk.check(np.array([0.0]), np.array([q_b]), target)
+        d = CAMERA.frustum.clearance(chk.target_in_camera_batch(s[:, None] * q_b, target))
+        assert result.visible == bool((d > chk.tolerance).all()), q_b
+        verdicts.append(result.visible)
+    assert verdicts == [True, False, False]

@@ -74,7 +74,8 @@ def _attempt(
     for it in range(max_iterations):
         if ep <= tol_p and er <= tol_r:
             return q, ep, er, it, True
-        J = pin.computeFrameJacobian(robot.model, robot.data, q, frame_id, pin.LOCAL)
+        J = np.asarray(pin.computeFrameJacobian(robot.model, robot.data, q, frame_id, pin.LOCAL))
+        J = J.reshape(6, -1)  # 1-D for a one-joint robot
         J_e = -pin.Jlog6(fMt) @ J
         lam = damping + float(err @ err)
         dq = -J_e.T @ np.linalg.solve(J_e @ J_e.T + lam * np.eye(6), err)

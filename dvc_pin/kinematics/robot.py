@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import copy
 import hashlib
+import threading
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -87,7 +88,8 @@ class Robot:
         self.srdf_path = srdf_path
         self.package_dirs = package_dirs
         self._check_joints()
-        self.data = model.createData()
+        self._local = threading.local()
+        self._model_version = 0
         self.joint_names: tuple[str, ...] = tuple(model.names[1:])
         self._revolute = np.array([is_revolute(model.joints[j]) for j in range(1, model.njoints)])
 
@@ -109,6 +111,27 @@ class Robot:
                     f"{self.name}: joint {name!r} has no usable position limits "
                     f"(lower={lower[i]}, upper={upper[i]}); give it <limit lower= upper=>"
                 )
+
+    @property
+    def data(self) -> pin.Data:
+        """A Pinocchio ``Data`` for :attr:`model`, one per thread.
+
+        ``Data`` is the scratch memory every kinematics call writes into; a thread of its
+        own each makes :meth:`fk`, :meth:`joint_axes` and :func:`~dvc_pin.kinematics.solve_ik`
+        safe to call from several threads at once. It is rebuilt after the model changes
+        (:meth:`add_frame`, or assigning ``robot.data`` after editing ``robot.model``).
+        """
+        local = self._local
+        if getattr(local, "version", -1) != self._model_version:
+            local.data = self.model.createData()
+            local.version = self._model_version
+        return local.data
+
+    @data.setter
+    def data(self, value: pin.Data) -> None:
+        # Assigning a Data (as code that edits the model does) means "the model changed":
+        # every thread makes a new one for the edited model on its next use.
+        self._model_version += 1
 
     @property
     def nq(self) -> int:
@@ -185,7 +208,7 @@ class Robot:
             pin.FrameType.OP_FRAME,
         )
         frame_id = self.model.addFrame(frame, False)
-        self.data = self.model.createData()
+        self._model_version += 1  # every thread's Data is rebuilt for the new frame
         return int(frame_id)
 
     # ----------------------------------------------------------- configurations

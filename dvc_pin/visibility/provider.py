@@ -93,6 +93,8 @@ class FrustumProvider(Provider):
             J = pin.computeFrameJacobian(
                 self.model, self.data, q, self.frame_id, pin.LOCAL_WORLD_ALIGNED
             )
+            if J.ndim == 1:  # Pinocchio returns a 1-D array for a one-joint robot
+                J = J.reshape(6, 1)
             pose = self.data.oMf[self.frame_id]
         else:
             pin.forwardKinematics(self.model, self.data, q)
