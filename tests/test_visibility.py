@@ -299,6 +299,10 @@ def test_target_behind_the_camera_is_not_visible_with_a_reason(irb6600, checker)
         ([3.0, 0.0, 1.5], "short", ConfigurationError),
         ([3.0, 0.0, 1.5], "nan", ConfigurationError),
         ([3.0, 0.0, 1.5], "limits", ConfigurationError),
+        ([10**400, 0.0, 1.0], None, BadTargetError),
+        ([3.0, 0.0, 1.5], "huge", ConfigurationError),
+        ([3.0, 0.0, 1.5], "ragged", ConfigurationError),
+        ([3.0, 0.0, 1.5], "string", ConfigurationError),
     ],
 )
 def test_bad_input_raises_typed_errors(checker, target, q_change, error):
@@ -310,8 +314,23 @@ def test_bad_input_raises_typed_errors(checker, target, q_change, error):
         q[2] = np.nan
     elif q_change == "limits":
         q[1] = 2.0  # joint_2 upper limit is 1.396 rad
+    elif q_change == "huge":
+        q = [10**400] + list(q[1:])
+    elif q_change == "ragged":
+        q = [0.0, [1.0, 2.0], 0.0, 0.0, 0.0, 0.0]
+    elif q_change == "string":
+        q = "0 0 0 0 0 0"
     with pytest.raises(error):
         checker.check(q, e1.q_end, target)
+
+
+def test_unit_mistakes_are_named(checker):
+    e1 = paper_experiments()[0]
+    with pytest.raises(BadTargetError, match="millimetres"):
+        checker.check(e1.q_start, e1.q_end, [3000.0, 0.0, 1500.0])  # the paper's mm
+    degrees = np.degrees(e1.q_start)
+    with pytest.raises(ConfigurationError, match="radians"):
+        checker.check(degrees, e1.q_end, e1.target)
 
 
 def test_bad_options_raise(irb6600):
@@ -326,6 +345,15 @@ def test_bad_options_raise(irb6600):
         VisibilityChecker(irb6600, CAMERA, max_evaluations=0)
     with pytest.raises(BadParameterError):
         VisibilityChecker(irb6600, "paper")
+    for bad in ("no", 1, None):
+        with pytest.raises(BadParameterError, match="derivative_test"):
+            VisibilityChecker(irb6600, CAMERA, derivative_test=bad)
+    for bad in ("1e-6", 10**400, None):
+        with pytest.raises(BadParameterError, match="tolerance"):
+            VisibilityChecker(irb6600, CAMERA, tolerance=bad)
+    for bad in (2.5, "10", True):
+        with pytest.raises(BadParameterError, match="max_evaluations"):
+            VisibilityChecker(irb6600, CAMERA, max_evaluations=bad)
 
 
 def test_panda_needs_its_hand_frame(panda):

@@ -223,9 +223,11 @@ class Robot:
         Raises:
             ConfigurationError: wrong shape, not finite, or outside the limits.
         """
+        if isinstance(q, (str, bytes)):
+            raise ConfigurationError(f"{name} must be a sequence of {self.nq} numbers, got {q!r}")
         try:
-            arr = np.asarray(q, dtype=float)
-        except (TypeError, ValueError) as exc:
+            arr = np.array(q, dtype=float)
+        except (TypeError, ValueError, OverflowError) as exc:
             raise ConfigurationError(f"{name} must be a sequence of {self.nq} numbers: {exc}") from None
         if arr.shape != (self.nq,):
             raise ConfigurationError(
@@ -241,9 +243,12 @@ class Robot:
             out = np.flatnonzero((arr < lower - 1e-9) | (arr > upper + 1e-9))
             if out.size:
                 i = int(out[0])
+                hint = ""
+                if self._revolute[i] and abs(arr[i]) > 2 * np.pi:
+                    hint = " (degrees? joint angles are in radians)"
                 raise ConfigurationError(
                     f"{name} is outside the joint limits at {self.joint_names[i]}: "
-                    f"{arr[i]:.6g} not in [{lower[i]:.6g}, {upper[i]:.6g}]"
+                    f"{arr[i]:.6g} not in [{lower[i]:.6g}, {upper[i]:.6g}]{hint}"
                 )
         return arr
 

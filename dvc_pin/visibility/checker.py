@@ -22,12 +22,12 @@ and an evaluation cap ends the check as inconclusive, never as visible.
 
 from __future__ import annotations
 
-import math
 import threading
 
 import numpy as np
 import pinocchio as pin
 
+from dvc_pin._checks import as_array, as_bool, as_count, as_number
 from dvc_pin.camera import PinholeCamera
 from dvc_pin.certifier import Outcome, certify
 from dvc_pin.certifier.reasons import IN_VIEW, visibility_reason
@@ -41,6 +41,7 @@ from dvc_pin.visibility.results import PathVisibilityResult, VisibilityResult
 __all__ = ["VisibilityChecker"]
 
 _ONE = np.zeros(1, dtype=np.intp)
+MAX_TARGET_DISTANCE = 100.0  # [m] farther targets are refused as a likely unit mistake
 
 
 class VisibilityChecker:
@@ -86,15 +87,11 @@ class VisibilityChecker:
             raise BadParameterError(
                 f"camera must be a PinholeCamera, not {type(camera).__name__}"
             )
-        if bound not in BOUNDS:
+        if not isinstance(bound, str) or bound not in BOUNDS:
             raise BadParameterError(f"bound must be one of {', '.join(BOUNDS)}, got {bound!r}")
-        if not (isinstance(tolerance, (int, float)) and math.isfinite(tolerance) and tolerance > 0):
-            raise BadParameterError(f"tolerance must be a positive number [m], got {tolerance!r}")
-        if isinstance(max_evaluations, bool) or not isinstance(max_evaluations, (int, np.integer)) \
-                or max_evaluations < 1:
-            raise BadParameterError(
-                f"max_evaluations must be a positive integer, got {max_evaluations!r}"
-            )
+        tolerance = as_number(tolerance, "tolerance", positive=True, unit="m")
+        max_evaluations = as_count(max_evaluations, "max_evaluations", minimum=1)
+        derivative_test = as_bool(derivative_test, "derivative_test")
         self.robot = robot
         self.camera = camera
         self.frame = frame
@@ -136,16 +133,14 @@ class VisibilityChecker:
     # ---------------------------------------------------------- validation
     @staticmethod
     def _check_target(target) -> np.ndarray:
-        try:
-            P = np.asarray(target, dtype=float)
-        except (TypeError, ValueError):
-            raise BadTargetError(f"target must be 3 numbers (x, y, z) [m], got {target!r}") from None
-        if P.shape != (3,):
+        P = as_array(target, "target", shape=(3,), error=BadTargetError,
+                     what="3 coordinates (x, y, z) in the base frame [m]")
+        distance = float(np.linalg.norm(P))
+        if distance > MAX_TARGET_DISTANCE:
             raise BadTargetError(
-                f"target must have shape (3,) (x, y, z in the base frame [m]), got shape {P.shape}"
+                f"target {P.tolist()} is {distance:.4g} m from the base (more than "
+                f"{MAX_TARGET_DISTANCE:g} m): millimetres? dvc_pin works in metres"
             )
-        if not np.all(np.isfinite(P)):
-            raise BadTargetError(f"target must be finite, got {P}")
         return P
 
     # ------------------------------------------------------- single poses
@@ -178,9 +173,8 @@ class VisibilityChecker:
         exponentials vectorised over the rows); it agrees with Pinocchio's FK to
         rounding and is what dense sampling uses.
         """
-        qs = np.asarray(qs, dtype=float)
-        if qs.ndim != 2 or qs.shape[1] != self.robot.nq:
-            raise ConfigurationError(f"qs must have shape (N, {self.robot.nq}), got {qs.shape}")
+        qs = as_array(qs, "qs", shape=(None, self.robot.nq), error=ConfigurationError,
+                      what="configurations")
         P = self._check_target(target)
         R, t = self.chain.poses(qs)
         return np.einsum("nji,nj->ni", R, P - t)
@@ -189,9 +183,8 @@ class VisibilityChecker:
         """``(n, 2)`` image points [px] at ``n`` evenly spaced ``s`` in [0, 1] (NaN behind)."""
         q_a = self.robot.check_q(q_a, name="q_a")
         q_b = self.robot.check_q(q_b, name="q_b")
-        if int(n) < 2:
-            raise BadParameterError(f"n must be at least 2, got {n!r}")
-        s = np.linspace(0.0, 1.0, int(n))
+        n = as_count(n, "n", minimum=2)
+        s = np.linspace(0.0, 1.0, n)
         qs = q_a + s[:, None] * (q_b - q_a)
         return self.camera.project(self.target_in_camera_batch(qs, target))
 
@@ -283,8 +276,9 @@ class VisibilityChecker:
             target: the target in the base frame [m].
             record: keep each segment's bisection tree.
         """
-        wp = np.asarray(waypoints, dtype=float)
-        if wp.ndim != 2 or wp.shape[0] < 2 or wp.shape[1] != self.robot.nq:
+        wp = as_array(waypoints, "waypoints", shape=(None, self.robot.nq), error=ConfigurationError,
+                      what="configurations")
+        if wp.shape[0] < 2:
             raise ConfigurationError(
                 f"waypoints must have shape (M, {self.robot.nq}) with M >= 2, got {wp.shape}"
             )
