@@ -93,3 +93,11 @@ class IKError(DvcPinError, RuntimeError):
 
 class RoadmapFileError(DvcPinError, ValueError):
     """A saved roadmap that is truncated, corrupt, or built for another robot, scene or setup."""
+
+
+class GeometryError(DvcPinError, ValueError):
+    """A shape or placement that cannot give true distances.
+
+    A negative or zero size, a scaled or mirrored rotation, NaN vertices, a flat mesh used
+    as a solid, no geometry at all.
+    """

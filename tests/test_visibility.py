@@ -128,7 +128,13 @@ def test_sound_against_dense_sampling_including_grazing(name, n, seed, derivativ
             assert not result.visible, (q_a, q_b, target)
         if result.visible:
             assert (d > 0).all()
-            assert result.min_clearance > chk.tolerance and result.witness is None
+            assert result.min_sampled_clearance > chk.tolerance and result.witness is None
+            # the certified lower bound holds at every dense sample
+            assert 0.0 <= result.clearance_lower_bound <= d.min() + 1e-12
+            assert result.clearance_lower_bound <= result.min_sampled_clearance
+        else:
+            assert np.isnan(result.clearance_lower_bound)
+        if result.visible:
             counts["visible"] += 1
         else:
             counts["not visible"] += 1
@@ -208,7 +214,7 @@ def test_result_fields_and_record(checker):
     assert len(r.certificate.tree) == r.evaluations
     r3 = checker.check(e3.q_start, e3.q_end, e3.target)
     assert not r3.visible and r3.reason == "left the view"
-    assert 0 < r3.witness.s < 1 and r3.min_clearance <= 0
+    assert 0 < r3.witness.s < 1 and r3.min_sampled_clearance <= 0
     assert r3.face.startswith("y_max")
     assert checker.image_point(r3.witness.q, e3.target)[1] >= 240
 
@@ -293,6 +299,10 @@ def test_target_behind_the_camera_is_not_visible_with_a_reason(irb6600, checker)
         ([3.0, 0.0, 1.5], "short", ConfigurationError),
         ([3.0, 0.0, 1.5], "nan", ConfigurationError),
         ([3.0, 0.0, 1.5], "limits", ConfigurationError),
+        ([10**400, 0.0, 1.0], None, BadTargetError),
+        ([3.0, 0.0, 1.5], "huge", ConfigurationError),
+        ([3.0, 0.0, 1.5], "ragged", ConfigurationError),
+        ([3.0, 0.0, 1.5], "string", ConfigurationError),
     ],
 )
 def test_bad_input_raises_typed_errors(checker, target, q_change, error):
@@ -304,8 +314,23 @@ def test_bad_input_raises_typed_errors(checker, target, q_change, error):
         q[2] = np.nan
     elif q_change == "limits":
         q[1] = 2.0  # joint_2 upper limit is 1.396 rad
+    elif q_change == "huge":
+        q = [10**400] + list(q[1:])
+    elif q_change == "ragged":
+        q = [0.0, [1.0, 2.0], 0.0, 0.0, 0.0, 0.0]
+    elif q_change == "string":
+        q = "0 0 0 0 0 0"
     with pytest.raises(error):
         checker.check(q, e1.q_end, target)
+
+
+def test_unit_mistakes_are_named(checker):
+    e1 = paper_experiments()[0]
+    with pytest.raises(BadTargetError, match="millimetres"):
+        checker.check(e1.q_start, e1.q_end, [3000.0, 0.0, 1500.0])  # the paper's mm
+    degrees = np.degrees(e1.q_start)
+    with pytest.raises(ConfigurationError, match="radians"):
+        checker.check(degrees, e1.q_end, e1.target)
 
 
 def test_bad_options_raise(irb6600):
@@ -320,6 +345,15 @@ def test_bad_options_raise(irb6600):
         VisibilityChecker(irb6600, CAMERA, max_evaluations=0)
     with pytest.raises(BadParameterError):
         VisibilityChecker(irb6600, "paper")
+    for bad in ("no", 1, None):
+        with pytest.raises(BadParameterError, match="derivative_test"):
+            VisibilityChecker(irb6600, CAMERA, derivative_test=bad)
+    for bad in ("1e-6", 10**400, None):
+        with pytest.raises(BadParameterError, match="tolerance"):
+            VisibilityChecker(irb6600, CAMERA, tolerance=bad)
+    for bad in (2.5, "10", True):
+        with pytest.raises(BadParameterError, match="max_evaluations"):
+            VisibilityChecker(irb6600, CAMERA, max_evaluations=bad)
 
 
 def test_panda_needs_its_hand_frame(panda):
@@ -340,3 +374,52 @@ def test_checker_pickles(checker):
     a = checker.check(e1.q_start, e1.q_end, e1.target)
     b = clone.check(e1.q_start, e1.q_end, e1.target)
     assert (a.visible, a.evaluations) == (b.visible, b.evaluations)
+
+
+def test_one_checker_shared_by_threads_gives_the_serial_answers(ur5):
+    """Per-check providers and per-thread Pinocchio Data: threads never share scratch state."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    chk = VisibilityChecker(ur5, CAMERA, derivative_test=True)
+    rng = np.random.default_rng(21)
+    cases = [(q_a, q_b, target) for q_a, q_b, target, _kind, _s0 in _cases(ur5, chk, rng, 60)]
+
+    def run(case):
+        r = chk.check(*case)
+        return (r.visible, r.evaluations, r.kinematics_calls, r.reason,
+                None if r.witness is None else r.witness.s)
+
+    serial = [run(c) for c in cases]
+    with ThreadPoolExecutor(max_workers=4) as pool:
+        for _ in range(3):
+            assert list(pool.map(run, cases)) == serial
+    assert 0 < sum(v[0] for v in serial) < len(serial)
+
+
+_ONE_JOINT = """<robot name="one">
+  <link name="base"/>
+  <link name="arm"><collision><geometry><box size="0.1 0.1 0.5"/></geometry></collision></link>
+  <link name="tool0"/>
+  <joint name="j1" type="revolute"><parent link="base"/><child link="arm"/><axis xyz="0 0 1"/>
+    <limit lower="-3" upper="3" velocity="1" effort="1"/></joint>
+  <joint name="t" type="fixed"><parent link="arm"/><child link="tool0"/>
+    <origin xyz="0.5 0 0.3" rpy="0 1.5708 0"/></joint>
+</robot>"""
+
+
+def test_a_one_joint_robot_is_checked_like_any_other(tmp_path):
+    from dvc_pin import load_robot
+
+    path = tmp_path / "one.urdf"
+    path.write_text(_ONE_JOINT)
+    robot = load_robot(path)
+    chk = VisibilityChecker(robot, CAMERA)
+    target = np.array([2.0, 0.3, 0.3])
+    s = np.linspace(0.0, 1.0, 2001)
+    verdicts = []
+    for q_b in (0.05, 0.5, 2.0):
+        result = chk.check(np.array([0.0]), np.array([q_b]), target)
+        d = CAMERA.frustum.clearance(chk.target_in_camera_batch(s[:, None] * q_b, target))
+        assert result.visible == bool((d > chk.tolerance).all()), q_b
+        verdicts.append(result.visible)
+    assert verdicts == [True, False, False]

@@ -13,6 +13,8 @@ the robot's base (Pinocchio's world) frame, ``T_base_frame``.
 from __future__ import annotations
 
 import copy
+import hashlib
+import threading
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -22,6 +24,13 @@ import pinocchio as pin
 
 from dvc_pin.errors import BadParameterError, BadUrdfError, ConfigurationError, UnknownFrameError
 from dvc_pin.kinematics.axes import PRISMATIC, REVOLUTE, is_revolute, world_axes
+from dvc_pin.shapes import (
+    check_placement,
+    geometry_model_from_spec,
+    geometry_model_spec,
+    geometry_objects_digest,
+    placement_digest,
+)
 
 __all__ = ["JointAxes", "Robot"]
 
@@ -79,7 +88,8 @@ class Robot:
         self.srdf_path = srdf_path
         self.package_dirs = package_dirs
         self._check_joints()
-        self.data = model.createData()
+        self._local = threading.local()
+        self._model_version = 0
         self.joint_names: tuple[str, ...] = tuple(model.names[1:])
         self._revolute = np.array([is_revolute(model.joints[j]) for j in range(1, model.njoints)])
 
@@ -101,6 +111,27 @@ class Robot:
                     f"{self.name}: joint {name!r} has no usable position limits "
                     f"(lower={lower[i]}, upper={upper[i]}); give it <limit lower= upper=>"
                 )
+
+    @property
+    def data(self) -> pin.Data:
+        """A Pinocchio ``Data`` for :attr:`model`, one per thread.
+
+        ``Data`` is the scratch memory every kinematics call writes into; a thread of its
+        own each makes :meth:`fk`, :meth:`joint_axes` and :func:`~dvc_pin.kinematics.solve_ik`
+        safe to call from several threads at once. It is rebuilt after the model changes
+        (:meth:`add_frame`, or assigning ``robot.data`` after editing ``robot.model``).
+        """
+        local = self._local
+        if getattr(local, "version", -1) != self._model_version:
+            local.data = self.model.createData()
+            local.version = self._model_version
+        return local.data
+
+    @data.setter
+    def data(self, value: pin.Data) -> None:
+        # Assigning a Data (as code that edits the model does) means "the model changed":
+        # every thread makes a new one for the edited model on its next use.
+        self._model_version += 1
 
     @property
     def nq(self) -> int:
@@ -153,13 +184,18 @@ class Robot:
 
         Returns:
             The new frame's index.
+
+        Raises:
+            BadParameterError: ``placement`` is not an ``SE3``, or ``name`` exists.
+            GeometryError: ``placement`` is not finite or its rotation is not a rotation
+                (scaled, sheared, mirrored).
+            UnknownFrameError: ``parent_frame`` does not exist.
         """
         if not isinstance(placement, pin.SE3):
             raise BadParameterError(
                 f"placement must be a pinocchio.SE3 (T_parent_new), not {type(placement).__name__}"
             )
-        if not np.all(np.isfinite(placement.homogeneous)):
-            raise BadParameterError(f"placement of frame {name!r} is not finite")
+        check_placement(placement, f"frame {name!r} on {parent_frame!r}")  # a rigid motion
         if self.model.existFrame(name):
             raise BadParameterError(f"frame {name!r} exists already; choose another name")
         parent_id = self.frame_id(parent_frame)
@@ -172,7 +208,7 @@ class Robot:
             pin.FrameType.OP_FRAME,
         )
         frame_id = self.model.addFrame(frame, False)
-        self.data = self.model.createData()
+        self._model_version += 1  # every thread's Data is rebuilt for the new frame
         return int(frame_id)
 
     # ----------------------------------------------------------- configurations
@@ -187,9 +223,11 @@ class Robot:
         Raises:
             ConfigurationError: wrong shape, not finite, or outside the limits.
         """
+        if isinstance(q, (str, bytes)):
+            raise ConfigurationError(f"{name} must be a sequence of {self.nq} numbers, got {q!r}")
         try:
-            arr = np.asarray(q, dtype=float)
-        except (TypeError, ValueError) as exc:
+            arr = np.array(q, dtype=float)
+        except (TypeError, ValueError, OverflowError) as exc:
             raise ConfigurationError(f"{name} must be a sequence of {self.nq} numbers: {exc}") from None
         if arr.shape != (self.nq,):
             raise ConfigurationError(
@@ -205,9 +243,12 @@ class Robot:
             out = np.flatnonzero((arr < lower - 1e-9) | (arr > upper + 1e-9))
             if out.size:
                 i = int(out[0])
+                hint = ""
+                if self._revolute[i] and abs(arr[i]) > 2 * np.pi:
+                    hint = " (degrees? joint angles are in radians)"
                 raise ConfigurationError(
                     f"{name} is outside the joint limits at {self.joint_names[i]}: "
-                    f"{arr[i]:.6g} not in [{lower[i]:.6g}, {upper[i]:.6g}]"
+                    f"{arr[i]:.6g} not in [{lower[i]:.6g}, {upper[i]:.6g}]{hint}"
                 )
         return arr
 
@@ -252,19 +293,51 @@ class Robot:
             package_dirs=self.package_dirs,
         )
 
-    def __reduce__(self):  # pickling, for process pools
+    def __reduce__(self):
+        """Pickle compactly and exactly: the model, and geometry as shape specs.
+
+        Meshes travel as vertex and triangle arrays (:func:`dvc_pin.shapes.shape_spec`),
+        not as Pinocchio's serialisation of their bounding-volume trees: a UR5 pickles to
+        a few MB instead of 186 MB, and the unpickled robot has the same
+        :meth:`fingerprint`.
+        """
         return (
             _rebuild_robot,
             (
                 self.name,
                 self.model,
-                self.collision_model,
-                self.visual_model,
+                geometry_model_spec(self.collision_model),
+                geometry_model_spec(self.visual_model),
                 self.urdf_path,
                 self.srdf_path,
                 self.package_dirs,
             ),
         )
+
+    def fingerprint(self) -> str:
+        """sha256 (hex) of everything about the robot that a certified verdict depends on.
+
+        The kinematic model as it is now (joint kinds, parents, placements — so a moved
+        base counts —, position limits, every frame's placement — so an added camera
+        frame counts), the collision geometry as loaded or edited (each object's name,
+        parent, placement and shape, vertices included) and the SRDF's content. Visual
+        geometry and names of files do not count: two robots with equal fingerprints
+        give the same verdicts.
+        """
+        model = self.model
+        h = hashlib.sha256(b"dvc_pin.robot/1")
+        for j in range(1, model.njoints):
+            h.update(f"{model.names[j]}|{model.joints[j].shortname()}|{int(model.parents[j])}".encode())
+            h.update(placement_digest(model.jointPlacements[j]))
+        h.update(np.ascontiguousarray(model.lowerPositionLimit, dtype="<f8").tobytes())
+        h.update(np.ascontiguousarray(model.upperPositionLimit, dtype="<f8").tobytes())
+        for frame in model.frames:
+            h.update(f"{frame.name}|{int(frame.parentJoint)}|{int(frame.parentFrame)}".encode())
+            h.update(placement_digest(frame.placement))
+        geometry_objects_digest(h, self.collision_model.geometryObjects)
+        if self.srdf_path is not None and Path(self.srdf_path).is_file():
+            h.update(Path(self.srdf_path).read_bytes())
+        return h.hexdigest()
 
     def __repr__(self) -> str:
         return (
@@ -273,12 +346,12 @@ class Robot:
         )
 
 
-def _rebuild_robot(name, model, collision_model, visual_model, urdf_path, srdf_path, package_dirs):
+def _rebuild_robot(name, model, collision_spec, visual_spec, urdf_path, srdf_path, package_dirs):
     return Robot(
         name,
         model,
-        collision_model,
-        visual_model,
+        geometry_model_from_spec(collision_spec),
+        geometry_model_from_spec(visual_spec),
         urdf_path=urdf_path,
         srdf_path=srdf_path,
         package_dirs=package_dirs,
