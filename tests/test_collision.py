@@ -187,6 +187,39 @@ def test_sound_against_dense_sampling_ur5_among_boxes_with_self_collision():
     assert free >= 40 and confirmed >= 20, (free, not_free, confirmed)
 
 
+def _dense_min_distance(checker, q_a, q_b, n=1001):
+    model, data, gm, gd = checker.model, checker.data, checker.geometry_model, checker.geometry_data
+    lowest = np.inf
+    for s in np.linspace(0.0, 1.0, n):
+        pin.computeDistances(model, data, gm, gd, q_a + s * (q_b - q_a))
+        lowest = min(lowest, min(r.min_distance for r in gd.distanceResults))
+    return lowest
+
+
+@pytest.mark.parametrize("scene_name", ["bin_picking", "ur5_boxes"])
+def test_the_certified_clearance_bound_holds_along_the_motion(scene_name):
+    """(d_a + d_b - ℓ)/2 over the certified pieces is below every pair's distance at every s."""
+    scene = load_scene(scene_name)
+    robot = scene.robot
+    checker = CollisionChecker(robot, scene, self_collision=scene_name == "ur5_boxes")
+    rng = np.random.default_rng(77)
+    checked = 0
+    while checked < 25:
+        if scene_name == "bin_picking":
+            q_a, q_b = configurations_in_volume(scene, checker, rng, 2, _NEAR_BIN_SPREAD)
+        else:
+            q_a = robot.random_configuration(rng)
+            q_b = np.clip(q_a + rng.normal(0, 0.4, robot.nq), robot.lower, robot.upper)
+        result = checker.check(q_a, q_b)
+        if not result.collision_free:
+            assert np.isnan(result.clearance_lower_bound)
+            continue
+        dense = _dense_min_distance(checker, q_a, q_b)
+        assert 0.0 < result.clearance_lower_bound <= dense + 1e-12, (q_a, q_b)
+        assert result.clearance_lower_bound <= result.min_sampled_clearance
+        checked += 1
+
+
 def test_every_bound_is_sound_and_tighter_costs_fewer_tests():
     scene = load_scene("bin_picking")
     checkers = {k: CollisionChecker(scene.robot, scene, bound=k) for k in ("exact", "tight", "independent")}
@@ -247,7 +280,8 @@ def test_sphere_sliding_past_a_box(tmp_path, gap, padding, free, reason):
     result = checker.check([-2.0], [2.0])
     assert result.collision_free is free and result.reason == reason
     if free:
-        assert result.certificate.min_clearance >= gap - 2e-9
+        assert result.certificate.min_sampled_clearance >= gap - 2e-9
+        assert 0.0 < result.clearance_lower_bound <= gap + 1e-9  # the true minimum is the gap
         assert result.evaluations > 1 and result.distance_queries >= result.certificate.samples
     else:
         w = result.witness
@@ -262,7 +296,8 @@ def test_sphere_swinging_past_a_box(tmp_path):
     checker = CollisionChecker(scene.robot, scene)
     result = checker.check([0.0], [np.pi])
     assert result.collision_free
-    assert result.certificate.min_clearance >= 0.3 - 2e-9
+    assert result.certificate.min_sampled_clearance >= 0.3 - 2e-9
+    assert 0.0 < result.clearance_lower_bound <= 0.3 + 1e-9
     assert checker.clearance([np.pi / 2]) == (pytest.approx(0.3, abs=1e-6), ("arm_0", "box"))
     closer = _one_joint_scene(tmp_path, "revolute", (0.0, 1.15, 0.0))
     result = CollisionChecker(closer.robot, closer).check([0.0], [np.pi])

@@ -143,7 +143,8 @@ def test_remembered_segment_ends_change_nothing_but_the_work():
     fresh = CollisionChecker(scene.robot, scene).check(start, corner)
     for field in ("collision_free", "evaluations", "distance_queries", "reason"):
         assert getattr(second, field) == getattr(fresh, field)
-    assert second.certificate.min_clearance == fresh.certificate.min_clearance  # GJK is not warm-started
+    # GJK is not warm-started
+    assert second.certificate.min_sampled_clearance == fresh.certificate.min_sampled_clearance
     assert first.distances_computed == first.distance_queries
     assert second.distances_computed == fresh.distances_computed - checker.n_channels
     np.testing.assert_array_equal(

@@ -7,9 +7,8 @@ import pinocchio as pin
 import pytest
 
 from dvc_pin import solve_ik
-from dvc_pin.errors import IKError
+from dvc_pin.errors import BadParameterError, ConfigurationError, DvcPinError, IKError, UnknownFrameError
 from dvc_pin.kinematics import IKResult
-from dvc_pin.errors import BadParameterError, ConfigurationError, DvcPinError, UnknownFrameError
 
 
 def _pose_error(robot, q, frame, target):

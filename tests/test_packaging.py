@@ -52,7 +52,8 @@ def test_wheel_in_a_fresh_venv_loads_irb6600(tmp_path):
         "r = dvc_pin.load_robot('irb6600')\n"
         "print(r.fk(np.zeros(6), 'tool0').translation)\n"
         "import importlib.resources as ir, importlib.metadata as md\n"
-        "print(ir.files('dvc_pin').joinpath('py.typed').is_file(), md.version('dvc_pin') == dvc_pin.__version__)\n"
+        "typed = ir.files('dvc_pin').joinpath('py.typed').is_file()\n"
+        "print(typed, md.version('dvc_pin') == dvc_pin.__version__)\n"
     )
     env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}  # the wheel, not a checkout
     result = subprocess.run(

@@ -71,7 +71,7 @@ def _hand_built(robot, vertices, edges):
     graph.add_nodes_from(range(len(vertices)))
     for i, j in edges:
         graph.add_edge(i, j, weight=float(np.linalg.norm(vertices[i] - vertices[j])),
-                       certified=True, evaluations=0, distance_queries=0, min_clearance=1.0)
+                       certified=True, evaluations=0, distance_queries=0, clearance_lower_bound=1.0)
     stats = BuildStats(len(vertices), len(vertices), 0, 0, len(edges), len(edges), 0, 0,
                        0.0, 0.0, 0.0, 0.0, 0, False)
     params = {"n_vertices": len(vertices), "k_neighbours": 2, "lazy": False,
@@ -151,7 +151,7 @@ def test_a_query_reads_the_roadmap_and_commit_settles_only_unchecked_edges(irb66
     q_a, q_c = 0.3 * e[0], 0.6 * e[0] + 0.3 * e[2]
     roadmap = _hand_built(irb6600, [q_a, q_c, -0.9 * e[0] + 1.5 * e[1]], [(0, 1)])
     roadmap.graph.edges[0, 1]["certified"] = False
-    roadmap.graph.edges[0, 1]["min_clearance"] = float("nan")
+    roadmap.graph.edges[0, 1]["clearance_lower_bound"] = float("nan")
     before = sorted(roadmap.graph.edges(data=True))
     query = Query(roadmap, q_s, q_g, np.array([3.0, 0.0, 1.5]),
                   _Blindfold(roadmap.vertices, [(q_a, q_g)]), replan="paper", k_connect=2)
@@ -170,7 +170,7 @@ def test_a_query_reads_the_roadmap_and_commit_settles_only_unchecked_edges(irb66
     assert roadmap.graph.edges[0, 1]["certified"] and not roadmap.graph.has_edge(0, 2)
     # an unchecked edge refuted by a verdict leaves the roadmap (LazyPRM)
     roadmap.graph.add_edge(1, 2, weight=1.0, certified=False, evaluations=0,
-                           distance_queries=0, min_clearance=float("nan"))
+                           distance_queries=0, clearance_lower_bound=float("nan"))
     roadmap.commit_lazy_edges({(1, 2): _Verdict(collision_free=False)})
     assert not roadmap.graph.has_edge(1, 2)
 
@@ -180,7 +180,7 @@ def test_a_commit_waits_for_the_queries_running(irb6600):
 
     roadmap, q_s, q_g, *_ = _dead_end_case(irb6600)
     roadmap.graph.add_edge(0, 1, weight=0.6, certified=False, evaluations=0,
-                           distance_queries=0, min_clearance=float("nan"))
+                           distance_queries=0, clearance_lower_bound=float("nan"))
     inside, release = threading.Event(), threading.Event()
 
     class _Slow(_Blindfold):  # a visibility double that holds the query inside its search
@@ -273,7 +273,7 @@ def test_interrupted_save_keeps_the_previous_file(irb6600, tmp_path, monkeypatch
 
     monkeypatch.setattr("dvc_pin.planning.storage.os.replace", crash)
     roadmap.graph.add_edge(0, 1, weight=1.0, certified=True, evaluations=0,
-                           distance_queries=0, min_clearance=1.0)
+                           distance_queries=0, clearance_lower_bound=1.0)
     with pytest.raises(KeyboardInterrupt):
         roadmap.save(path)
     assert path.read_bytes() == before
@@ -427,7 +427,7 @@ def test_same_seed_same_roadmap_serial_and_process_pool(cell):
                       for u, v, d in roadmap.graph.edges(data=True))
 
     def clearances(roadmap):
-        return np.array([d["min_clearance"] for *_, d in sorted(roadmap.graph.edges(data=True))])
+        return np.array([d["clearance_lower_bound"] for *_, d in sorted(roadmap.graph.edges(data=True))])
 
     for roadmap in (pooled, given):
         np.testing.assert_array_equal(roadmap.vertices, serial.vertices)

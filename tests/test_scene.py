@@ -12,8 +12,8 @@ import pytest
 from _geometry import configurations_in_volume
 
 from dvc_pin import CollisionChecker, known_scenes, load_scene
-from dvc_pin.errors import SceneError
 from dvc_pin.camera import PinholeCamera
+from dvc_pin.errors import SceneError
 
 DATA = Path(__file__).parent / "data"
 

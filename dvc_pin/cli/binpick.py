@@ -199,15 +199,16 @@ def run(args: argparse.Namespace) -> int:
     print(f"\npath: {result.n_trajectories} trajectories (paper: 3), waypoints:")
     for n, q in zip(result.nodes, result.waypoints, strict=True):
         print(f"  {_name(n):>6} {_fmt_q(q)}")
-    print("  edge          visibility (Eq. (1) tests, min clearance)  collision (tests, queries, when)")
+    print("  edge          visibility (Eq. (1) tests, certified clearance >=)  "
+          "collision (tests, queries, when)")
     trajectory = []
     for i, (vis, col) in enumerate(zip(result.edge_visibility, result.edge_collision, strict=True)):
         print(f"  {i:>2}: {i}->{i + 1}    visible={vis.visible} ({vis.evaluations}, "
-              f"{vis.min_clearance:.4f} m)    collision_free={col.collision_free} "
+              f"{vis.clearance_lower_bound:.4f} m)    collision_free={col.collision_free} "
               f"({col.evaluations}, {col.distance_queries}, {col.when})")
         payload["edges"].append({
             "visible": bool(vis.visible), "visibility_evaluations": int(vis.evaluations),
-            "visibility_min_clearance_m": float(vis.min_clearance),
+            "visibility_clearance_lower_bound_m": float(vis.clearance_lower_bound),
             "collision_free": bool(col.collision_free), "collision_evaluations": col.evaluations,
             "distance_queries": col.distance_queries, "collision_certified_at": col.when,
         })

@@ -62,6 +62,11 @@ def parse_configuration(text: str, configurations: dict, nq: int, name: str) -> 
     return q
 
 
+def _json_number(value: float) -> float | None:
+    """``value``, or None (JSON ``null``) when it is NaN or infinite: JSON has neither."""
+    return float(value) if np.isfinite(value) else None
+
+
 def run(args: argparse.Namespace) -> int:
     """Load the scene, check the motion, print the verdict."""
     from dvc_pin.collision import CollisionChecker
@@ -89,12 +94,14 @@ def run(args: argparse.Namespace) -> int:
             "evaluations": result.evaluations,
             "distance_queries": result.distance_queries,
             "samples": result.certificate.samples,
-            "min_clearance_m": result.certificate.min_clearance,
+            "clearance_lower_bound_m": _json_number(result.clearance_lower_bound),
+            "min_sampled_clearance_m": _json_number(result.min_sampled_clearance),
             "witness": None
             if w is None
-            else {"s": w.s, "q": w.q.tolist(), "pair": list(w.pair), "clearance_m": w.clearance},
+            else {"s": w.s, "q": w.q.tolist(), "pair": list(w.pair),
+                  "clearance_m": _json_number(w.clearance)},
         }
-        print(json.dumps(out, indent=2))
+        print(json.dumps(out, indent=2, allow_nan=False))
     else:
         verdict = "certified collision-free" if result.collision_free else f"NOT free: {result.reason}"
         print(f"{scene.name}: {robot.name}, {checker.n_channels} pairs checked")
@@ -104,7 +111,8 @@ def run(args: argparse.Namespace) -> int:
             f"configurations: {result.certificate.samples}"
         )
         if result.collision_free:
-            print(f"smallest clearance seen: {result.certificate.min_clearance:.6f} m")
+            print(f"certified clearance along the motion >= {result.clearance_lower_bound:.6f} m "
+                  f"(smallest at a sample: {result.min_sampled_clearance:.6f} m)")
         elif w is not None:
             np.set_printoptions(precision=5, suppress=True)
             print(f"where: s = {w.s:.6f}, pair {w.pair[0]} / {w.pair[1]}, clearance {w.clearance:.6f} m")

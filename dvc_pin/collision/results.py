@@ -39,6 +39,11 @@ class CollisionResult:
         distances_computed: how many of ``distance_queries`` coal computed; the rest
             were the all-pair distances of a segment end remembered from an earlier
             check (a roadmap vertex ends many edges).
+
+    Two clearances, read from the certificate: :attr:`clearance_lower_bound`, a
+    certified lower bound on the distance between every checked pair along the whole
+    motion (when free), and :attr:`min_sampled_clearance`, the smallest distance at the
+    samples the bisection took (an upper estimate of the true minimum, not a bound).
     """
 
     collision_free: bool
@@ -48,3 +53,17 @@ class CollisionResult:
     reason: str
     certificate: Certificate
     distances_computed: int = 0
+
+    @property
+    def clearance_lower_bound(self) -> float:
+        """Certified: every checked pair stays at least this far apart along the motion [m].
+
+        ``min over certified pieces of (d_a + d_b - ℓ) / 2`` (see
+        :attr:`~dvc_pin.certifier.Certificate.clearance_lower_bound`); NaN unless free.
+        """
+        return self.certificate.clearance_lower_bound
+
+    @property
+    def min_sampled_clearance(self) -> float:
+        """The smallest pair distance at the samples the bisection took [m] (not a bound)."""
+        return self.certificate.min_sampled_clearance

@@ -3,7 +3,7 @@
 Nodes are vertex ids ``0..N-1`` (rows of the vertex array). Each edge carries
 ``weight`` (‖v_i − v_j‖), ``certified`` (False only for a lazy edge not yet checked),
 and its collision certificate's ``evaluations``, ``distance_queries`` and
-``min_clearance`` [m] (nan when unknown).
+``clearance_lower_bound`` [m] (nan when unknown).
 """
 
 from __future__ import annotations
@@ -14,7 +14,7 @@ import networkx as nx
 import numpy as np
 from scipy.spatial import cKDTree
 
-from dvc_pin.planning.protocols import SegmentCollision, min_clearance
+from dvc_pin.planning.protocols import SegmentCollision, clearance_lower_bound
 
 __all__ = [
     "candidate_pairs",
@@ -65,7 +65,7 @@ def edge_graph(
     for (i, j), w, row in zip(pairs[keep], weights[keep], verdicts[keep], strict=True):
         graph.add_edge(
             int(i), int(j), weight=float(w), certified=certified,
-            evaluations=int(row[1]), distance_queries=int(row[2]), min_clearance=float(row[3]),
+            evaluations=int(row[1]), distance_queries=int(row[2]), clearance_lower_bound=float(row[3]),
         )
     return graph
 
@@ -80,7 +80,7 @@ def graph_to_arrays(vertices: np.ndarray, graph: nx.Graph) -> dict[str, np.ndarr
         "certified": np.array([d["certified"] for *_, d in edges], dtype=bool),
         "evaluations": np.array([d["evaluations"] for *_, d in edges], dtype="<i8"),
         "distance_queries": np.array([d["distance_queries"] for *_, d in edges], dtype="<i8"),
-        "min_clearance": np.array([d["min_clearance"] for *_, d in edges], dtype="<f8"),
+        "clearance_lower_bound": np.array([d["clearance_lower_bound"] for *_, d in edges], dtype="<f8"),
     }
 
 
@@ -90,11 +90,11 @@ def graph_from_arrays(arrays: dict[str, np.ndarray]) -> nx.Graph:
     graph.add_nodes_from(range(len(arrays["vertices"])))
     for (u, v), w, c, e, dq, mc in zip(
         arrays["edges"], arrays["weights"], arrays["certified"], arrays["evaluations"],
-        arrays["distance_queries"], arrays["min_clearance"], strict=True,
+        arrays["distance_queries"], arrays["clearance_lower_bound"], strict=True,
     ):
         graph.add_edge(
             int(u), int(v), weight=float(w), certified=bool(c), evaluations=int(e),
-            distance_queries=int(dq), min_clearance=float(mc),
+            distance_queries=int(dq), clearance_lower_bound=float(mc),
         )
     return graph
 
@@ -115,6 +115,6 @@ def settle_lazy_edges(graph: nx.Graph, verdicts: Mapping[tuple[int, int], Segmen
             data["certified"] = True
             data["evaluations"] = int(verdict.evaluations)
             data["distance_queries"] = int(verdict.distance_queries)
-            data["min_clearance"] = min_clearance(verdict)
+            data["clearance_lower_bound"] = clearance_lower_bound(verdict)
         else:
             graph.remove_edge(u, v)  # LazyPRM: a colliding edge leaves the roadmap

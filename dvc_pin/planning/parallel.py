@@ -32,7 +32,7 @@ from typing import Any
 
 import numpy as np
 
-from dvc_pin.planning.protocols import CollisionChecking, min_clearance
+from dvc_pin.planning.protocols import CollisionChecking, clearance_lower_bound
 
 __all__ = ["CHUNK", "SerialExecutor", "certify_edges", "check_segments"]
 
@@ -65,7 +65,7 @@ def check_segments(checker: CollisionChecking, q_a: np.ndarray, q_b: np.ndarray)
             bool(result.collision_free),
             result.evaluations,
             result.distance_queries,
-            min_clearance(result),
+            clearance_lower_bound(result),
         )
     return out
 

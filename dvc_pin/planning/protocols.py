@@ -31,7 +31,7 @@ __all__ = [
     "SegmentCollision",
     "SegmentVisibility",
     "VisibilityChecking",
-    "min_clearance",
+    "clearance_lower_bound",
 ]
 
 
@@ -39,8 +39,8 @@ class CertificateLike(Protocol):
     """The part of a :class:`~dvc_pin.certifier.Certificate` the roadmap stores."""
 
     @property
-    def min_clearance(self) -> float:
-        """Smallest clearance seen at any sample of the segment [m]."""
+    def clearance_lower_bound(self) -> float:
+        """A certified lower bound on the clearance along the segment [m] (NaN: not free)."""
         ...
 
 
@@ -69,7 +69,7 @@ class SegmentCollision(Protocol):
 
     @property
     def certificate(self) -> CertificateLike | None:
-        """The certificate whose ``min_clearance`` is stored per edge; None: unknown (nan)."""
+        """The certificate whose ``clearance_lower_bound`` is stored per edge; None: unknown (nan)."""
         ...
 
 
@@ -154,7 +154,7 @@ class Sampler(Protocol):
         ...
 
 
-def min_clearance(result: SegmentCollision) -> float:
-    """The ``min_clearance`` of a verdict's certificate [m], nan when it has none."""
+def clearance_lower_bound(result: SegmentCollision) -> float:
+    """The certified clearance lower bound of a verdict's certificate [m], nan when it has none."""
     certificate = result.certificate
-    return float(certificate.min_clearance) if certificate is not None else float("nan")
+    return float(certificate.clearance_lower_bound) if certificate is not None else float("nan")

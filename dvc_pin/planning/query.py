@@ -35,7 +35,7 @@ from dvc_pin.planning.protocols import (
     SegmentCollision,
     SegmentVisibility,
     VisibilityChecking,
-    min_clearance,
+    clearance_lower_bound,
 )
 from dvc_pin.planning.results import EdgeCollision, EdgeVerdict, PlanResult
 
@@ -282,7 +282,7 @@ class Query:
                     data: EdgeData = {
                         "weight": float(np.linalg.norm(self._q(end) - roadmap.vertices[n])),
                         "certified": certified, "evaluations": 0, "distance_queries": 0,
-                        "min_clearance": float("nan"),
+                        "clearance_lower_bound": float("nan"),
                     }
                     self._overlay.join(end, n, data)
 
@@ -365,11 +365,11 @@ class Query:
             r = self.collision.get(edge_key(u, v))
             if r is not None:
                 edge_collision.append(EdgeCollision(
-                    True, int(r.evaluations), int(r.distance_queries), min_clearance(r), "query", r))
+                    True, int(r.evaluations), int(r.distance_queries), clearance_lower_bound(r), "query", r))
             else:
                 d = self._overlay.edge(u, v)
                 edge_collision.append(EdgeCollision(True, d["evaluations"], d["distance_queries"],
-                                                    d["min_clearance"], "build"))
+                                                    d["clearance_lower_bound"], "build"))
         self.timings["total"] = time.perf_counter() - t0
         return PlanResult(
             success=True,

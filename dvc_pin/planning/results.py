@@ -81,7 +81,8 @@ class EdgeCollision:
         collision_free: certified collision-free.
         evaluations: Eq. (1) tests of its certificate.
         distance_queries: distance queries of its certificate.
-        min_clearance: smallest clearance sampled [m] (nan if unknown).
+        clearance_lower_bound: certified lower bound on the clearance along the edge [m]
+            (nan if unknown).
         when: ``"query"`` when this query checked it (an edge joining the start or goal,
             or a lazy edge certified on first use), ``"build"`` when it was certified
             before the query (while building, or by an earlier query's
@@ -92,7 +93,7 @@ class EdgeCollision:
     collision_free: bool
     evaluations: int
     distance_queries: int
-    min_clearance: float
+    clearance_lower_bound: float
     when: str
     result: Any = None
 

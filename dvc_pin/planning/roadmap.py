@@ -99,7 +99,7 @@ class Roadmap:
     """A PRM on networkx: ``graph`` nodes are vertex ids ``0..N-1`` (rows of ``vertices``).
 
     Each edge has ``weight`` (‖v_i − v_j‖), ``certified`` (False only for a lazy edge not
-    yet checked), ``evaluations``, ``distance_queries`` and ``min_clearance`` of its
+    yet checked), ``evaluations``, ``distance_queries`` and ``clearance_lower_bound`` of its
     collision certificate. Build with :meth:`build` or :meth:`load`; query with :meth:`plan`.
 
     Queries only read the graph (see :class:`~dvc_pin.planning.Query`); the one call that
@@ -384,7 +384,7 @@ class Roadmap:
         (``certified`` False):
 
         - a ``collision_free`` verdict marks it ``certified`` and stores the verdict's
-          ``evaluations``, ``distance_queries`` and certificate ``min_clearance``, so
+          ``evaluations``, ``distance_queries`` and certificate ``clearance_lower_bound``, so
           later queries use it without checking it again;
         - any other verdict removes the edge from the graph.
 

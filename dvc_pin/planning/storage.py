@@ -41,7 +41,7 @@ __all__ = [
     "write_roadmap_file",
 ]
 
-FORMAT = "dvc_pin.planning/1"
+FORMAT = "dvc_pin.planning/2"  # 2: per-edge clearance_lower_bound (was a sampled minimum)
 # the collision checker's options that decide its verdicts, as CollisionChecker names them
 CHECKER_SETTINGS = (
     "self_collision", "srdf", "padding", "bound", "tolerance", "max_evaluations", "convex_hulls",
