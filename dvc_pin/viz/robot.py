@@ -15,6 +15,7 @@ import pinocchio as pin
 
 from dvc_pin.kinematics import Robot
 from dvc_pin.viz._meshcat import meshcat_modules
+from dvc_pin.viz.meshes import mesh_parts
 from dvc_pin.viz.style import COLLISION_COLOR, MESH_COLOR, PIN_DEFAULT_MESH_COLOR, hex_color
 
 __all__ = ["GEOMETRIES", "RobotDrawing"]
@@ -50,17 +51,19 @@ class RobotDrawing:
         self.visualizer.displayVisuals(geometry == "visual")
 
     def _replace_mesh_files(self) -> None:
-        """Draw mesh-file geometry from the triangles coal loaded, in one colour per link.
+        """Draw mesh-file geometry part by part from the file, in one colour per link.
 
-        Meshcat's Collada (.dae) loader drops the parts of multi-material files (the
-        UR arms' joint housings, for one) and ignores a colour given for them; the
-        triangles coal read from the same file (through assimp, node transforms
-        applied) are what the collision check uses, and they draw whole. Geometry with
-        a mesh scale other than 1 keeps Pinocchio's loader (coal's triangles are
-        scaled already, the node transform would scale them twice).
+        Meshcat's Collada (.dae) loader, which Pinocchio uses, drops the parts of
+        multi-material files (the UR arms' joint housings, for one) and ignores a
+        colour given for them; the triangles coal loaded (which Pinocchio would use
+        otherwise) join vertices of the wrong part in such files (see
+        :mod:`~dvc_pin.viz.meshes`). So each part is read from the file by trimesh and
+        drawn as its own triangle mesh, a child ``part<i>`` of the geometry's node. The
+        node's transform (Pinocchio's, with the mesh scale) places the file's frame, so
+        any mesh scale is drawn right. Geometry without a file keeps Pinocchio's
+        drawing.
         """
         import coal
-        from pinocchio.visualize.meshcat_visualizer import loadMesh
 
         _, mg = meshcat_modules()
         viz = self.visualizer
@@ -70,9 +73,7 @@ class RobotDrawing:
         )
         for gmodel, gtype, override in models:
             for gobj in gmodel.geometryObjects:
-                if not isinstance(gobj.geometry, coal.BVHModelBase):
-                    continue
-                if not np.allclose(gobj.meshScale, 1.0):
+                if not isinstance(gobj.geometry, coal.BVHModelBase) or not gobj.meshPath:
                     continue
                 color = np.asarray(override if override is not None else gobj.meshColor)
                 if override is None and np.allclose(color, PIN_DEFAULT_MESH_COLOR):
@@ -81,7 +82,9 @@ class RobotDrawing:
                     color=hex_color(color), opacity=float(color[3]), transparent=float(color[3]) < 1.0
                 )
                 node = self.vis[viz.getViewerNodeName(gobj, gtype)]
-                node.set_object(loadMesh(gobj.geometry), material)
+                node.delete()  # Pinocchio's object; the node's transform is set by display()
+                for i, (vertices, faces) in enumerate(mesh_parts(gobj.meshPath)):
+                    node[f"part{i}"].set_object(mg.TriangularMeshGeometry(vertices, faces), material)
 
     def load_primitive(self, geometry_object: Any) -> Any:
         """Pinocchio's meshcat shape for a coal primitive (None when it has none)."""
