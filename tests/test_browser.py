@@ -163,6 +163,69 @@ def test_a_mesh_robot_is_drawn_whole(tmp_path):
     assert steel.mean() > 0.01, f"the UR5 covers {steel.mean():.2%} of the page"
 
 
+UR5_POSE = [0.4, -1.2, 1.7, -2.0, -1.2, 0.6]
+# close views of the links whose Collada files have several parts per node
+UR5_VIEWS = {
+    "wrist": ("wrist_2_link", (0.2, -0.16, 0.12)),
+    "base": ("base_link", (0.1, -0.3, 0.15)),
+}
+
+
+@pytest.mark.parametrize("view", sorted(UR5_VIEWS))
+def test_ur5_meshes_match_an_independent_rendering(view, tmp_path):
+    """The UR5's visual meshes, seen close, as trimesh's OBJ export draws them and where numpy projects them.
+
+    The robot is drawn on black, without the floor, then hidden and the same meshes
+    drawn through trimesh's OBJ export and meshcat's OBJ loader (tests/_reference_render.py),
+    same lights and colour. Triangles joining vertices of the wrong part (the
+    "shattered" base and wrist) change the shading: more than 1 % of the robot's
+    pixels then differ from the reference by more than 0.08 (7 % at the base and 9 %
+    at the wrist when coal's triangles were drawn, under 0.01 % on a right drawing).
+    Both silhouettes must also cover the pixels numpy projects the triangles to
+    (IoU >= 0.97), so the reference itself is placed right.
+    """
+    from _reference_render import draw_obj_reference, projected_silhouette
+
+    from dvc_pin import load_robot
+    from dvc_pin.viz.style import MESH_COLOR, hex_color
+
+    robot = load_robot("ur5")
+    frame, offset = UR5_VIEWS[view]
+    target = robot.fk(np.asarray(UR5_POSE), frame).translation + np.array([0.0, 0.0, 0.05])
+    position = target + np.asarray(offset)
+    with Viewer(robot) as viewer:
+        viewer.show(UR5_POSE)
+        viewer.set_visible("floor", False)
+        vis = viewer.visualizer
+        vis["/Background"].set_property("top_color", [0.0, 0.0, 0.0])
+        vis["/Background"].set_property("bottom_color", [0.0, 0.0, 0.0])
+        draw_obj_reference(vis, robot, UR5_POSE, hex_color(MESH_COLOR))
+        viewer.look_at(target, position)
+        vis["reference"].set_property("visible", False)
+        drawn_page = viewer.save_html(tmp_path / "drawn.html")
+        vis["reference"].set_property("visible", True)
+        viewer.set_visible("robot", False)
+        reference_page = viewer.save_html(tmp_path / "reference.html")
+    drawn = screenshot(drawn_page.resolve().as_uri(), SHOTS / f"ur5_{view}.png", tmp_path)
+    reference = screenshot(reference_page.resolve().as_uri(), SHOTS / f"ur5_{view}_reference.png", tmp_path)
+    height, width = drawn.shape[:2]
+    projected = projected_silhouette(robot, UR5_POSE, target, position, (width, height))
+    masks = [image.max(axis=-1) > 0.1 for image in (drawn, reference)] + [projected]
+    for mask in masks:
+        mask[:24] = False  # meshcat's "Open Controls" bar
+    drawn_mask, reference_mask, projected = masks
+
+    def iou(a, b):
+        return (a & b).sum() / max((a | b).sum(), 1)
+
+    assert projected.mean() > 0.05, f"the view shows too little of the robot ({projected.mean():.1%})"
+    for what, mask in (("reference", reference_mask), ("drawn robot", drawn_mask)):
+        assert iou(mask, projected) >= 0.97, f"{what} vs projection: IoU {iou(mask, projected):.3f}"
+    both = drawn_mask & reference_mask
+    differ = (np.abs(drawn - reference).max(axis=-1) > 0.08)[both].mean()
+    assert differ < 0.01, f"{differ:.1%} of the robot's pixels are shaded unlike the reference"
+
+
 def test_animation_moves_the_arm_and_turns_the_sight_line_red(tmp_path):
     """The saved page plays the path: green sight line on a visible segment, red on a failed one."""
     from dvc_pin import load_robot, paper_experiments
