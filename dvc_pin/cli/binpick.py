@@ -66,6 +66,9 @@ def register(subparsers) -> None:
                         help="show the cell and the path in meshcat (a browser page), wait for Enter")
     parser.add_argument("--html", type=Path, default=None, metavar="OUT.html",
                         help="save the meshcat scene (cell, roadmap, animated path) as a page")
+    parser.add_argument("--show-roadmap", action="store_true",
+                        help="with --view/--html: show the roadmap's vertices (default: hidden, "
+                             "a toggle in meshcat's controls)")
     parser.set_defaults(func=run)
 
 
@@ -264,7 +267,7 @@ def _meshcat(args: argparse.Namespace, scene, camera, roadmap, result, q_start, 
         viewer.show(q_start)
         viewer.show_target(target)
         viewer.show_frustum()
-        viewer.show_roadmap(roadmap)
+        viewer.show_roadmap(roadmap, visible=args.show_roadmap)
         if result.success:
             viewer.animate_path(result.waypoints, visibility=result.edge_visibility)
             viewer.show_path_trace(result.waypoints)

@@ -10,7 +10,7 @@ import numpy as np
 
 from dvc_pin.errors import MissingPackageError
 
-__all__ = ["meshcat_modules", "z_cylinder"]
+__all__ = ["meshcat_modules", "translucent_points_material", "z_cylinder"]
 
 
 def meshcat_modules() -> tuple[ModuleType, ModuleType]:
@@ -35,3 +35,20 @@ def z_cylinder(length: float, radius: float) -> Any:
     to_z = np.array([[1.0, 0, 0, 0], [0, 0, -1.0, 0], [0, 1.0, 0, 0], [0, 0, 0, 1.0]])
     cls = type("ZCylinder", (mg.Cylinder,), {"intrinsic_transform": lambda self: to_z})
     return cls(length, radius)
+
+
+def translucent_points_material(size: float, opacity: float) -> Any:
+    """A three.js ``PointsMaterial`` of ``size`` metres and ``opacity`` in (0, 1].
+
+    Meshcat's own ``PointsMaterial`` is always opaque. Translucent points write no
+    depth, so they never hide each other or what lies behind them.
+    """
+    _, mg = meshcat_modules()
+
+    class TranslucentPointsMaterial(mg.PointsMaterial):  # type: ignore[misc]
+        def lower(self, object_data: Any) -> dict[str, Any]:
+            data: dict[str, Any] = super().lower(object_data)
+            data.update(transparent=opacity < 1.0, opacity=float(opacity), depthWrite=opacity >= 1.0)
+            return data
+
+    return TranslucentPointsMaterial(size=float(size))

@@ -23,6 +23,8 @@ __all__ = [
     "OBSTACLE_COLOR",
     "PIN_DEFAULT_MESH_COLOR",
     "ROADMAP_COLOR",
+    "ROADMAP_OPACITY",
+    "ROADMAP_POINT_SIZE",
     "SIGHT_FAIL_COLOR",
     "SIGHT_OK_COLOR",
     "TARGET_COLOR",
@@ -35,6 +37,8 @@ TARGET_COLOR = (0.85, 0.05, 0.85)  # magenta
 SIGHT_OK_COLOR = (0.05, 0.75, 0.15)  # green
 SIGHT_FAIL_COLOR = (0.95, 0.05, 0.05)  # red
 ROADMAP_COLOR = (0.35, 0.25, 0.6)  # violet
+ROADMAP_POINT_SIZE = 0.018  # [m], small beside the 4 cm target
+ROADMAP_OPACITY = 0.5  # the bin and the target show through the points
 COLLISION_COLOR = (1.0, 0.55, 0.1, 1.0)  # the robot's collision geometry, orange
 MESH_COLOR = (0.68, 0.72, 0.78, 1.0)  # mesh links whose URDF gives no colour, steel grey
 PIN_DEFAULT_MESH_COLOR = (0.9, 0.9, 0.9, 1.0)  # what Pinocchio gives a link without colour

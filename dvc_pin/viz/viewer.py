@@ -25,6 +25,7 @@ from dvc_pin.viz._meshcat import meshcat_modules
 from dvc_pin.viz.geometry import frustum_corners, frustum_depth, viewpoint
 from dvc_pin.viz.roadmap import draw_path_trace, draw_roadmap
 from dvc_pin.viz.robot import GEOMETRIES, RobotDrawing
+from dvc_pin.viz.style import ROADMAP_OPACITY, ROADMAP_POINT_SIZE
 
 __all__ = ["GROUPS", "Viewer"]
 
@@ -191,24 +192,39 @@ class Viewer:
         return self._robot.frame_positions(configurations, self.tool_frame)
 
     def show_roadmap(
-        self, roadmap: Any, *, edges: bool = False, max_edges: int = 20000, point_size: float = 0.03
+        self,
+        roadmap: Any,
+        *,
+        visible: bool = False,
+        edges: bool = False,
+        max_edges: int = 20000,
+        point_size: float = ROADMAP_POINT_SIZE,
+        opacity: float = ROADMAP_OPACITY,
     ) -> int:
         """Draw a roadmap: its vertices' tool positions, and optionally its edges.
+
+        The drawing is off by default (a thousand points hide the bin and the target):
+        it is in the page, under ``roadmap`` in meshcat's controls, and shown with
+        ``visible=True`` or ``set_visible("roadmap")``. When shown, the points are
+        small and translucent.
 
         Args:
             roadmap: a :class:`~dvc_pin.planning.Roadmap` (``vertices`` (N, nq), and
                 ``graph`` with vertex-index nodes, for edges), or an ``(N, nq)`` array.
+            visible: show it now (True) or leave it hidden (False).
             edges: also draw each edge as a straight segment between its end points'
                 tool positions (the tool's real path along an edge is curved).
             max_edges: draw at most this many edges (the first ones of the graph).
             point_size: size of the points [m].
+            opacity: of the points and the edges, in (0, 1].
 
         Returns:
             The number of edges drawn.
         """
         positions = self.tool_positions(np.asarray(getattr(roadmap, "vertices", roadmap), dtype=float))
         return draw_roadmap(self._vis["roadmap"], positions, getattr(roadmap, "graph", None),
-                            edges=edges, max_edges=max_edges, point_size=point_size)
+                            edges=edges, max_edges=max_edges, point_size=point_size,
+                            opacity=opacity, visible=visible)
 
     def set_visible(self, group: str, visible: bool = True) -> None:
         """Show or hide a group of drawn things.
