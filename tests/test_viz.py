@@ -272,8 +272,17 @@ def test_roadmap_points_are_tool_positions(irb_viewer, irb6600):
     roadmap = Roadmap()
     roadmap.vertices = vertices
     roadmap.graph = nx.path_graph(20)
+    sent = []
+    send = irb_viewer.visualizer.window.send
+    irb_viewer.visualizer.window.send = lambda command: sent.append(command.lower()) or send(command)
     assert irb_viewer.show_roadmap(roadmap, edges=True) == 19
-    assert irb_viewer.show_roadmap(vertices) == 0
+    assert irb_viewer.show_roadmap(vertices, visible=True) == 0
+    visible = [c["value"] for c in sent if c["type"] == "set_property" and c["path"].endswith("/roadmap")]
+    assert visible == [False, True]  # hidden unless asked for
+    points = [c["object"]["materials"][0] for c in sent if c["path"].endswith("/roadmap/vertices")]
+    assert all(m["transparent"] and m["opacity"] < 1 and m["size"] < 0.03 for m in points), points
+    with pytest.raises(BadParameterError, match="opacity"):
+        irb_viewer.show_roadmap(vertices, opacity=0.0)
     positions = irb_viewer.tool_positions(vertices)
     for q, p in zip(vertices, positions, strict=True):
         np.testing.assert_allclose(p, irb6600.fk(q, "tool0").translation, atol=1e-12)
@@ -336,12 +345,17 @@ def test_paper_html_writes_the_animated_experiment(tmp_path, capsys):
     assert "Experiment 3: left the view" in capsys.readouterr().out
 
 
-def test_binpick_html_writes_the_cell_and_path(tmp_path, capsys):
+@pytest.mark.parametrize("flags, shown", [((), False), (("--show-roadmap",), True)])
+def test_binpick_html_writes_the_cell_and_path(tmp_path, capsys, monkeypatch, flags, shown):
     from dvc_pin.cli import main
 
+    calls = []
+    draw = Viewer.show_roadmap
+    monkeypatch.setattr(Viewer, "show_roadmap", lambda self, *a, **k: calls.append(k) or draw(self, *a, **k))
     page = tmp_path / "binpick.html"
     code = main(["binpick", "--vertices", "60", "--neighbours", "8", "--workers", "1",
-                 "--no-progress", "--out", str(tmp_path / "out"), "--html", str(page)])
+                 "--no-progress", "--out", str(tmp_path / "out"), "--html", str(page), *flags])
+    assert [k.get("visible", False) for k in calls] == [shown]  # the roadmap is hidden by default
     assert code in (0, 1)  # a small roadmap may find no path; the page is written either way
     assert page.is_file() and "MeshCat.Viewer" in page.read_text()
     assert "meshcat scene saved to" in capsys.readouterr().out
