@@ -15,6 +15,7 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
+from dvc_pin.errors import BadParameterError
 from dvc_pin.viz._meshcat import meshcat_modules
 from dvc_pin.viz.geometry import floor_grid_segments
 from dvc_pin.viz.style import BACKGROUND_BOTTOM, BACKGROUND_TOP, FLOOR_COLOR
@@ -61,15 +62,23 @@ def look_at(vis: Any, target: Any, position: Any) -> None:
     )
 
 
-def static_cell(vis: Any, height: int = 500) -> Any:
-    """A snapshot of the scene (with its animation) as an IPython ``HTML`` iframe."""
+def static_cell(page_html: str, height: int = 500) -> Any:
+    """An IPython ``HTML`` output showing ``page_html`` in an ``iframe``'s ``srcdoc``.
+
+    The page is escaped into the attribute, so the output holds it whole and needs
+    no server (an ``src`` would point to one). ``IPython.display.IFrame`` has no
+    ``srcdoc``, hence the ``HTML`` object.
+    """
     from IPython.display import HTML
 
+    height = int(height)
+    if height <= 0:
+        raise BadParameterError(f"height must be a positive number of pixels, got {height}")
     with warnings.catch_warnings():  # IPython suggests IFrame, which has no srcdoc
         warnings.simplefilter("ignore", UserWarning)
         return HTML(
-            f'<iframe srcdoc="{html.escape(vis.static_html(), quote=True)}" '
-            f'style="width: 100%; height: {int(height)}px; border: none"></iframe>'
+            f'<iframe srcdoc="{html.escape(page_html, quote=True)}" '
+            f'style="width: 100%; height: {height}px; border: none"></iframe>'
         )
 
 

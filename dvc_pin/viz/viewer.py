@@ -203,10 +203,8 @@ class Viewer:
     ) -> int:
         """Draw a roadmap: its vertices' tool positions, and optionally its edges.
 
-        The drawing is off by default (a thousand points hide the bin and the target):
-        it is in the page, under ``roadmap`` in meshcat's controls, and shown with
-        ``visible=True`` or ``set_visible("roadmap")``. When shown, the points are
-        small and translucent.
+        Hidden by default (a thousand points hide the bin and the target): shown with
+        ``visible=True``, ``set_visible("roadmap")`` or meshcat's controls.
 
         Args:
             roadmap: a :class:`~dvc_pin.planning.Roadmap` (``vertices`` (N, nq), and
@@ -325,26 +323,24 @@ class Viewer:
 
     # ----------------------------------------------------------- publishing
     def jupyter_cell(self, height: int = 500) -> Any:
-        """The live view as a Jupyter cell output (make it the cell's last expression)."""
+        """The live view in a Jupyter cell: an iframe to the server (empty once it stops)."""
         return self._vis.jupyter_cell(height=height)
 
-    def static_cell(self, height: int = 500) -> Any:
-        """A snapshot of the scene (with its animation) embedded in a Jupyter cell.
+    def static_html(self) -> str:
+        """The scene as it is now (and its animation): a page with meshcat's JavaScript inlined."""
+        return str(self._vis.static_html())
 
-        Unlike :meth:`jupyter_cell` it needs no running server to be seen later (e.g.
-        in a saved notebook).
+    def static_cell(self, height: int = 500) -> Any:
+        """The scene as it is now in a Jupyter cell: an iframe whose ``srcdoc`` is :meth:`static_html`.
+
+        The output holds the whole page (about 1 MB plus the geometry), so a saved or
+        exported notebook still shows the 3D view, with no server. Each call is a
+        snapshot of the scene at that moment.
         """
-        return page.static_cell(self._vis, height)
+        return page.static_cell(self.static_html(), height)
 
     def save_html(self, path: str | Path) -> Path:
-        """Write the scene (and its animation) to a self-contained HTML page.
-
-        The page inlines meshcat's JavaScript and every geometry, so it opens offline
-        from disk (``file://``) in any WebGL browser.
-
-        Returns:
-            The path written.
-        """
+        """Write :meth:`static_html` to ``path`` (it opens offline, from disk); returns the path."""
         return page.save_html(self._vis, path)
 
 
