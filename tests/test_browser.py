@@ -138,6 +138,21 @@ def test_saved_page_opens_from_disk(cell, tmp_path):
     _assert_cell_drawn(image, "static page (file://)")
 
 
+def test_embedded_notebook_view_shows_the_cell_without_a_server(tmp_path):
+    """The output of ``viewer.static_cell()``, as a saved notebook holds it, in a page on disk.
+
+    The page is the cell's HTML alone (an iframe with ``srcdoc``) and the viewer's
+    server is stopped first, so nothing but the output itself can draw the scene.
+    """
+    viewer = _bin_picking_viewer()
+    output = viewer.static_cell(height=760).data
+    viewer.close()
+    page = tmp_path / "notebook_output.html"
+    page.write_text(f"<!DOCTYPE html><html><body style='margin:0'>{output}</body></html>")
+    image = screenshot(page.resolve().as_uri(), SHOTS / "bin_picking_notebook_cell.png", tmp_path)
+    _assert_cell_drawn(image, "embedded notebook output")
+
+
 def test_colour_classes_are_not_seen_where_the_objects_are_absent(tmp_path):
     """The control: a robot alone has no bin, frustum or target colour on the page."""
     from dvc_pin import load_robot
