@@ -1,10 +1,13 @@
 """The viewer in a real browser: headless Chromium screenshots of the live and the saved page.
 
 A meshcat server serves the bin-picking cell (the IRB6600, the bin, the camera frustum
-and the target); Chromium renders it with its software WebGL (SwiftShader) and writes
-a screenshot; the test counts the pixels of each object's colour. Then the same for the
-static page written by ``Viewer.save_html``, opened from disk. The screenshots are kept
-in ``out/screenshots/`` (or ``$DVC_PIN_SCREENSHOTS``) for a person to look at.
+and the target); Chromium renders it with its software WebGL (SwiftShader) and writes a
+screenshot; the test counts the pixels of each object's colour. Then the same for the
+static page written by ``Viewer.save_html``, opened from disk, and for a notebook's
+embedded view (``Viewer.static_cell``) with no server. The UR5's meshes, seen close, are
+compared with an independent drawing of the same files (tests/_reference_render.py). The
+screenshots are kept in ``out/screenshots/`` (or ``$DVC_PIN_SCREENSHOTS``) for a person
+to look at.
 
 Chromium comes from Debian's ``chromium`` package (``.ci/run`` installs it); where it is
 missing the tests are skipped with a message saying so.
