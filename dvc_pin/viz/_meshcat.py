@@ -44,11 +44,12 @@ def translucent_points_material(size: float, opacity: float) -> Any:
     depth, so they never hide each other or what lies behind them.
     """
     _, mg = meshcat_modules()
+    base = mg.PointsMaterial
 
-    class TranslucentPointsMaterial(mg.PointsMaterial):  # type: ignore[misc]
-        def lower(self, object_data: Any) -> dict[str, Any]:
-            data: dict[str, Any] = super().lower(object_data)
-            data.update(transparent=opacity < 1.0, opacity=float(opacity), depthWrite=opacity >= 1.0)
-            return data
+    def lower(self: Any, object_data: Any) -> dict[str, Any]:
+        data: dict[str, Any] = base.lower(self, object_data)
+        data.update(transparent=opacity < 1.0, opacity=float(opacity), depthWrite=opacity >= 1.0)
+        return data
 
-    return TranslucentPointsMaterial(size=float(size))
+    cls = type("TranslucentPointsMaterial", (base,), {"lower": lower})
+    return cls(size=float(size))

@@ -18,6 +18,7 @@ per node) is read correctly by both.
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -48,7 +49,7 @@ def mesh_parts(path: str | Path) -> list[MeshPart]:
 
     path = Path(path)
     try:
-        scene = trimesh.load(str(path), force="scene")
+        scene: Any = trimesh.load(str(path), force="scene")
     except (ImportError, ModuleNotFoundError) as exc:
         raise MissingPackageError("pycollada", f"to read the mesh {path.name} ({exc})") from None
     except Exception as exc:  # trimesh raises many kinds on bad files
