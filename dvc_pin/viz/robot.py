@@ -51,19 +51,24 @@ class RobotDrawing:
         self.visualizer.displayVisuals(geometry == "visual")
 
     def _replace_mesh_files(self) -> None:
-        """Draw mesh-file geometry part by part from the file, in one colour per link.
+        """Draw mesh-file geometry whole, in one colour per link.
 
         Meshcat's Collada (.dae) loader, which Pinocchio uses, drops the parts of
         multi-material files (the UR arms' joint housings, for one) and ignores a
-        colour given for them; the triangles coal loaded (which Pinocchio would use
-        otherwise) join vertices of the wrong part in such files (see
-        :mod:`~dvc_pin.viz.meshes`). So each part is read from the file by trimesh and
-        drawn as its own triangle mesh, a child ``part<i>`` of the geometry's node. The
-        node's transform (Pinocchio's, with the mesh scale) places the file's frame, so
-        any mesh scale is drawn right. Geometry without a file keeps Pinocchio's
-        drawing.
+        colour given for them.
+
+        - Visual meshes: each part is read from the file by trimesh
+          (:mod:`~dvc_pin.viz.meshes`) and drawn as its own triangle mesh, a child
+          ``part<i>`` of the geometry's node, whose transform (Pinocchio's, with the
+          mesh scale) places the file's frame. Not coal's triangles: in such files
+          they join vertices of the wrong part (the UR5's "shattered" base and wrist).
+        - Collision meshes: the triangles coal loaded, which are what the collision
+          check uses, so the picture shows what is checked. With a mesh scale other
+          than 1 Pinocchio's drawing stays (coal's triangles are scaled already, the
+          node's transform would scale them twice).
         """
         import coal
+        from pinocchio.visualize.meshcat_visualizer import loadMesh
 
         _, mg = meshcat_modules()
         viz = self.visualizer
@@ -73,7 +78,10 @@ class RobotDrawing:
         )
         for gmodel, gtype, override in models:
             for gobj in gmodel.geometryObjects:
-                if not isinstance(gobj.geometry, coal.BVHModelBase) or not gobj.meshPath:
+                if not isinstance(gobj.geometry, coal.BVHModelBase):
+                    continue
+                from_file = gtype == pin.GeometryType.VISUAL and bool(gobj.meshPath)
+                if not from_file and not np.allclose(gobj.meshScale, 1.0):
                     continue
                 color = np.asarray(override if override is not None else gobj.meshColor)
                 if override is None and np.allclose(color, PIN_DEFAULT_MESH_COLOR):
@@ -82,6 +90,9 @@ class RobotDrawing:
                     color=hex_color(color), opacity=float(color[3]), transparent=float(color[3]) < 1.0
                 )
                 node = self.vis[viz.getViewerNodeName(gobj, gtype)]
+                if not from_file:
+                    node.set_object(loadMesh(gobj.geometry), material)
+                    continue
                 node.delete()  # Pinocchio's object; the node's transform is set by display()
                 for i, (vertices, faces) in enumerate(mesh_parts(gobj.meshPath)):
                     node[f"part{i}"].set_object(mg.TriangularMeshGeometry(vertices, faces), material)
