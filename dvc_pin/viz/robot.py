@@ -143,10 +143,12 @@ class RobotDrawing:
         else:
             gmodel, gdata, gtype = viz.collision_model, viz.collision_data, pin.GeometryType.COLLISION
         names = [viz.getViewerNodeName(g, gtype) for g in gmodel.geometryObjects]
+        # the node's transform carries the mesh scale, as Pinocchio's display() sets it
+        scales = [np.diag([*np.asarray(g.meshScale, dtype=float), 1.0]) for g in gmodel.geometryObjects]
         frame_id = model.getFrameId(frame)
         for q in configurations:
             pin.forwardKinematics(model, data, q)
             pin.updateFramePlacements(model, data)
             pin.updateGeometryPlacements(model, data, gmodel, gdata)
-            nodes = [(name, gdata.oMg[i].homogeneous) for i, name in enumerate(names)]
+            nodes = [(name, gdata.oMg[i].homogeneous @ scales[i]) for i, name in enumerate(names)]
             yield nodes, data.oMf[frame_id]
