@@ -69,6 +69,7 @@ class GraphOverlay:
         self.rejected = rejected
         self._end_edges: dict[int, dict[int, EdgeData]] = {START: {}, GOAL: {}}  # end -> {vertex: data}
         self._to_ends: dict[int, list[tuple[int, EdgeData]]] = {}  # vertex -> [(end, data)]
+        self.extra: dict[int, dict[int, EdgeData]] = {}  # edges of vertices the query added
 
     def join(self, end: int, vertex: int, data: EdgeData) -> None:
         """Add the edge ``end``–``vertex`` (``end`` is ``START`` or ``GOAL``)."""
@@ -79,9 +80,17 @@ class GraphOverlay:
         """``u``'s neighbours with edge data: the roadmap's, then the query's ends."""
         if u < 0:
             return self._end_edges[u].items()
-        base = self.graph.adj[u].items()
+        extra = self.extra.get(u)
+        base: Iterable[tuple[int, EdgeData]] = self.graph.adj[u].items() if u in self.graph else ()
+        if extra:
+            base = itertools.chain(base, extra.items())
         ends = self._to_ends.get(u)
         return itertools.chain(base, ends) if ends else base
+
+    def add_edge(self, u: int, v: int, data: EdgeData) -> None:
+        """Add the edge ``u``–``v`` of a vertex the query added (both ids ``>= 0``)."""
+        self.extra.setdefault(u, {})[v] = data
+        self.extra.setdefault(v, {})[u] = data
 
     def edge(self, u: int, v: int) -> EdgeData:
         """The data of the edge ``u``–``v`` (read only)."""
@@ -89,7 +98,8 @@ class GraphOverlay:
             return self._end_edges[u][v]
         if v < 0:
             return self._end_edges[v][u]
-        return self.graph.adj[u][v]
+        extra = self.extra.get(u)
+        return extra[v] if extra is not None and v in extra else self.graph.adj[u][v]
 
     def shortest_path(self, source: int, blocked: set[int]) -> list[int] | None:
         """The shortest path from ``source`` to ``GOAL`` (None if there is none).
@@ -166,9 +176,10 @@ class Query:
         target: Any,
         visibility_checker: VisibilityChecking,
         *,
-        replan: str = "paper",
+        replan: str = "lazy",
         k_connect: int | None = None,
         max_dijkstra_calls: int | None = None,
+        **options: Any,
     ):
         robot = roadmap.robot
         self.q_start = robot.check_q(q_start, within_limits=True, name="q_start")
@@ -176,8 +187,11 @@ class Query:
         target = np.asarray(target, dtype=float)
         if target.shape != (3,) or not np.all(np.isfinite(target)):
             raise BadTargetError(f"target must be a finite 3-vector [m] in the world frame, got {target!r}")
-        if replan not in ("paper", "restart"):
-            raise BadParameterError(f"replan must be 'paper' or 'restart', got {replan!r}")
+        if replan not in ("paper", "restart", "lazy"):
+            raise BadParameterError(f"replan must be 'lazy', 'paper' or 'restart', got {replan!r}")
+        from dvc_pin.planning.lazy import LazyOptions
+
+        self.options = LazyOptions(**options)  # raises BadParameterError naming the option
         k_connect = int(k_connect or roadmap.params.get("k_neighbours", 10))
         if k_connect < 1:
             raise BadParameterError(f"k_connect must be at least 1, got {k_connect}")
@@ -196,6 +210,9 @@ class Query:
         self.result: PlanResult | None = None
         self._calls = 0
         self._overlay = GraphOverlay(roadmap.graph, self.rejected)
+        self.cache_hits = 0  # visibility verdicts read from the roadmap's cache (lazy)
+        self.n_base = len(roadmap.vertices)  # ids >= n_base: vertices this query added
+        self.extra_vertices: dict[int, np.ndarray] = {}  # dynamic sampling's, by id >= n_base
 
     @property
     def lazy_verdicts(self) -> dict[EdgeKey, SegmentCollision]:
@@ -206,7 +223,8 @@ class Query:
         what :meth:`~dvc_pin.planning.Roadmap.commit_lazy_edges` records. Empty on an
         eager roadmap.
         """
-        return {k: r for k, r in self.collision.items() if k[0] >= 0 and k[1] >= 0}
+        n = self.n_base
+        return {k: r for k, r in self.collision.items() if 0 <= k[0] < n and 0 <= k[1] < n}
 
     # ------------------------------------------------------------------ running
     def run(self) -> PlanResult:
@@ -226,6 +244,10 @@ class Query:
             why = self._end_is_bad(name, q)
             if why:
                 return self._fail(t0, why)
+        if self.replan == "lazy":
+            from dvc_pin.planning.lazy import lazy_search
+
+            return lazy_search(self, t0)  # joins start and goal to the seeing vertices itself
         t = time.perf_counter()
         self._connect()
         self.timings["connect"] = time.perf_counter() - t
@@ -256,7 +278,8 @@ class Query:
             return self.q_start
         if n == GOAL:
             return self.q_goal
-        return self.roadmap.vertices[n]
+        extra = self.extra_vertices.get(n)
+        return self.roadmap.vertices[n] if extra is None else extra
 
     def _certify_collision(self, u: int, v: int, kind: str = "collision") -> bool:
         t = time.perf_counter()

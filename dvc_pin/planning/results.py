@@ -121,7 +121,7 @@ class EdgeVerdict:
     reason: str = ""
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, repr=False)
 class PlanResult:
     """What :meth:`Roadmap.plan` found. Never None: on failure ``reason`` says why.
 
@@ -133,12 +133,18 @@ class PlanResult:
         edge_visibility: the visibility checker's result of each path edge.
         edge_collision: the :class:`EdgeCollision` of each path edge.
         checked: every edge checked during the query, with its verdict.
-        dijkstra_calls: Dijkstra searches run (the paper's bin-picking run: 16).
+        dijkstra_calls: graph searches run: Dijkstra for ``replan="paper"`` and
+            ``"restart"`` (the paper's bin-picking run: 16), A* for ``"lazy"``.
         edges_rejected: edges hidden because they failed visibility or collision.
         timings: wall times [s]: ``connect``, ``dijkstra``, ``visibility``, ``collision``,
             ``total``.
         reason: why it failed (``""`` on success).
         replan: the replanning scheme used.
+        expansions: vertices expanded by A* (``"lazy"`` only, else 0).
+        seeing_vertices: roadmap vertices that see the target (``"lazy"`` only, else -1).
+        dynamic_vertices: vertices added by dynamic sampling during the query.
+        length_before_shortcut: the path's length before shortcutting [rad] (nan when
+            not shortcut).
     """
 
     success: bool
@@ -152,6 +158,46 @@ class PlanResult:
     timings: dict[str, float] = field(default_factory=dict)
     reason: str = ""
     replan: str = "paper"
+    expansions: int = 0
+    seeing_vertices: int = -1
+    dynamic_vertices: int = 0
+    length_before_shortcut: float = float("nan")
+
+    @property
+    def path_length(self) -> float:
+        """The path's joint-space length ``Σ ‖q_{i+1} − q_i‖`` (0 on failure)."""
+        if len(self.waypoints) < 2:
+            return 0.0
+        return float(np.linalg.norm(np.diff(self.waypoints, axis=0), axis=1).sum())
+
+    def __repr__(self) -> str:
+        what = (f"{len(self.waypoints)} waypoints, length {self.path_length:.3f}" if self.success
+                else f"reason={self.reason!r}")
+        return (f"PlanResult(success={self.success}, {what}, replan={self.replan!r}, "
+                f"searches={self.dijkstra_calls}, rejected={self.edges_rejected}, "
+                f"{self.timings.get('total', float('nan')) * 1e3:.1f} ms)")
+
+    def summary(self) -> str:
+        """A few human-readable lines; the full record stays in the attributes."""
+        head = "success" if self.success else f"failed: {self.reason}"
+        lines = [f"{head} (replan={self.replan!r})"]
+        if self.success:
+            length = f"path length {self.path_length:.4f} rad"
+            if np.isfinite(self.length_before_shortcut):
+                length += f" (before shortcutting {self.length_before_shortcut:.4f})"
+            lines.append(f"{len(self.waypoints)} waypoints, {self.n_trajectories} segments, {length}")
+        search = "A*" if self.replan == "lazy" else "Dijkstra"
+        line = (f"{self.dijkstra_calls} {search} calls, {len(self.checked)} edges checked, "
+                f"{self.edges_rejected} rejected")
+        if self.expansions:
+            line += f", {self.expansions} expansions"
+        if self.seeing_vertices >= 0:
+            line += f", {self.seeing_vertices} roadmap vertices see the target"
+        if self.dynamic_vertices:
+            line += f", {self.dynamic_vertices} added by dynamic sampling"
+        lines.append(line)
+        lines.append("time " + ", ".join(f"{k} {v * 1e3:.1f} ms" for k, v in self.timings.items()))
+        return "\n".join(lines)
 
     @property
     def n_trajectories(self) -> int:

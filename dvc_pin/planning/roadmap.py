@@ -55,6 +55,7 @@ from dvc_pin.planning.protocols import CollisionChecking, Sampler, SegmentCollis
 from dvc_pin.planning.query import EdgeKey, Query
 from dvc_pin.planning.results import BuildStats, PlanResult
 from dvc_pin.planning.samplers import draw_vertices, resolve_sampler, tool_frame_of
+from dvc_pin.planning.search import VerdictCache
 from dvc_pin.planning.sync import RoadmapLocks
 
 if TYPE_CHECKING:
@@ -136,6 +137,7 @@ class Roadmap:
         self.checksum = checksum
         self._tree = cKDTree(vertices) if len(vertices) else None
         self._locks = RoadmapLocks()
+        self.visibility_cache = VerdictCache()  # visibility verdicts per target and camera
 
     def __repr__(self) -> str:
         scene = self.scene.name if self.scene is not None else "?"
@@ -323,9 +325,10 @@ class Roadmap:
         target: Any,
         visibility_checker: VisibilityChecking,
         *,
-        replan: str = "paper",
+        replan: str = "lazy",
         k_connect: int | None = None,
         max_dijkstra_calls: int | None = None,
+        **options: Any,
     ) -> PlanResult:
         """A path from ``q_start`` to ``q_goal`` that is collision-free and keeps ``target`` in view.
 
@@ -342,6 +345,9 @@ class Roadmap:
           the vertex it restarts from may have no other way to the goal.
         - ``replan="restart"``: Dijkstra runs again from the start, keeping what was
           learnt (edges checked stay checked): complete over the roadmap.
+        - ``replan="lazy"`` (default): A* on the vertices that see the target, edges
+          checked lazily, dynamic sampling when that subgraph has no path, within the
+          budgets (:mod:`~dvc_pin.planning.lazy`); also complete over the roadmap.
 
         Args:
             q_start: the start configuration, within the joint limits.
@@ -349,10 +355,12 @@ class Roadmap:
             target: the 3D point to keep in view, world frame [m].
             visibility_checker: a :class:`~dvc_pin.visibility.VisibilityChecker` (or any
                 :class:`~dvc_pin.planning.protocols.VisibilityChecking`).
-            replan: ``"paper"`` or ``"restart"``.
+            replan: ``"lazy"``, ``"paper"`` or ``"restart"``.
             k_connect: neighbours start and goal are joined to (default ``k_neighbours``).
             max_dijkstra_calls: give up after this many searches (default: no limit; the
                 search ends anyway, as every failure hides an edge).
+            **options: ``replan="lazy"``'s :class:`~dvc_pin.planning.lazy.LazyOptions`
+                (``max_time``, ``max_expansions``, ``dynamic``, ``shortcut``, ...).
 
         The query runs as a :class:`~dvc_pin.planning.Query`, which only reads the
         roadmap; then :meth:`commit_lazy_edges` records the lazy edges it certified or
@@ -369,10 +377,13 @@ class Roadmap:
             BadTargetError: a target that is not a finite 3-vector.
             BadParameterError: an unknown ``replan`` or a bad count.
         """
+        from dvc_pin.planning.dynamic import commit_vertices
+
         query = Query(self, q_start, q_goal, target, visibility_checker, replan=replan,
-                      k_connect=k_connect, max_dijkstra_calls=max_dijkstra_calls)
+                      k_connect=k_connect, max_dijkstra_calls=max_dijkstra_calls, **options)
         result = query.run()
         self.commit_lazy_edges(query.lazy_verdicts)
+        commit_vertices(self, query)
         return result
 
     def commit_lazy_edges(self, verdicts: Mapping[EdgeKey, SegmentCollision]) -> None:

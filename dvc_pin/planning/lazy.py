@@ -1,0 +1,217 @@
+"""``replan="lazy"`` (the default): A* on the seeing subgraph, edges checked lazily, within budgets.
+
+One query, as :func:`lazy_search` runs it:
+
+1. *Prune.* The roadmap vertices that see the target (:func:`~dvc_pin.planning.search.seeing_mask`,
+   cached per target and camera) are the only ones the search may enter: an edge can be
+   certified visible only if both its ends see the target (the necessary condition of
+   :mod:`dvc_pin.planning.search`).
+2. *Search.* A* (:func:`~dvc_pin.planning.search.astar`, heuristic ``‖q − q_goal‖``) finds the
+   shortest path of the seeing subgraph that avoids the rejected edges.
+3. *Check lazily.* Its edges are checked in order, visibility first (a verdict cached for
+   this target and camera is reused) then collision if not yet certified. The first
+   failing edge is rejected and the search runs again (LazyPRM's scheme): each search
+   costs only the part of the seeing subgraph whose ``g + h`` stays below the path's
+   length, never a Dijkstra over the whole roadmap.
+4. *Grow.* When the seeing subgraph holds no path, dynamic sampling
+   (:mod:`~dvc_pin.planning.dynamic`) adds vertices that see the target between start and
+   goal, and the search goes on.
+5. *Shortcut* (option): :mod:`~dvc_pin.planning.shortcut` straightens the path.
+
+Completeness over the roadmap: an edge is rejected only when a checker refused it, so
+the search fails (without dynamic sampling) only if no path of the roadmap's seeing
+subgraph has every edge certified, which is the condition under which ``"restart"``
+fails. The budgets ``max_time`` [s] and ``max_expansions`` (A* expansions over all
+searches) end a query that cannot succeed, with a ``reason`` naming the budget.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from dvc_pin.errors import BadParameterError
+from dvc_pin.planning.results import EdgeVerdict, PlanResult
+from dvc_pin.planning.search import GOAL, astar, seeing_mask
+
+if TYPE_CHECKING:
+    from dvc_pin.planning.query import Query
+
+__all__ = ["LazyOptions", "check_edge", "lazy_search"]
+
+START = -1
+
+
+@dataclass(frozen=True)
+class LazyOptions:
+    """Options of ``replan="lazy"`` (ignored by ``"paper"`` and ``"restart"``).
+
+    Attributes:
+        max_time: wall-time budget of the query [s] (None: none).
+        max_expansions: A* expansions over all the query's searches (None: none).
+        dynamic: add seeing vertices when the seeing subgraph holds no path.
+        dynamic_samples: vertices added per round of dynamic sampling.
+        dynamic_rounds: rounds of dynamic sampling at most.
+        dynamic_spread: standard deviation of the joint perturbation of the first round
+            [rad]; round ``r`` uses ``(r + 1)`` times it.
+        shortcut: straighten the path found (:mod:`~dvc_pin.planning.shortcut`).
+        seed: seed of the query's random draws (dynamic sampling).
+    """
+
+    max_time: float | None = 10.0
+    max_expansions: int | None = 200_000
+    dynamic: bool = True
+    dynamic_samples: int = 24
+    dynamic_rounds: int = 6
+    dynamic_spread: float = 0.15
+    shortcut: bool = False
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        if self.max_time is not None and not (np.isfinite(self.max_time) and self.max_time > 0):
+            raise BadParameterError(f"max_time must be None or a positive time [s], got {self.max_time!r}")
+        if self.max_expansions is not None and not int(self.max_expansions) >= 1:
+            raise BadParameterError(f"max_expansions must be None or >= 1, got {self.max_expansions!r}")
+        for name in ("dynamic_samples", "dynamic_rounds"):
+            if int(getattr(self, name)) < 0:
+                raise BadParameterError(f"{name} must be >= 0, got {getattr(self, name)!r}")
+        if not (np.isfinite(self.dynamic_spread) and self.dynamic_spread > 0):
+            raise BadParameterError(
+                f"dynamic_spread must be a positive angle [rad], got {self.dynamic_spread!r}")
+
+
+def check_edge(query: Query, u: int, v: int, key: tuple[object, ...]) -> bool:
+    """Visibility (cached per target and camera), then collision if not yet certified.
+
+    The verdicts go to the query's ``visibility`` and ``collision``; a failing edge is
+    added to ``rejected``.
+    """
+    from dvc_pin.planning.query import edge_key
+
+    k = edge_key(u, v)
+    cache = query.roadmap.visibility_cache
+    base = k[0] >= 0 and k[1] < query.n_base
+    if k not in query.visibility:
+        result = cache.get(key, k) if base else None
+        if result is None:
+            t = time.perf_counter()
+            result = query.visibility_checker.check(query._q(u), query._q(v), query.target)
+            query.timings["visibility"] += time.perf_counter() - t
+            query.checked.append(EdgeVerdict(u, v, "visibility", bool(result.visible),
+                                             int(result.evaluations),
+                                             "" if result.visible else str(result.reason)))
+            if base:
+                cache.put(key, k, result)
+        else:
+            query.cache_hits += 1
+        query.visibility[k] = result
+    ok = bool(query.visibility[k].visible)
+    if ok and not query._certified(u, v):
+        ok = query._certify_collision(u, v)
+    if not ok:
+        query.rejected.add(k)
+    return ok
+
+
+def lazy_search(query: Query, t0: float) -> PlanResult:
+    """Run ``replan="lazy"`` on a query whose start and goal are already joined."""
+    from dvc_pin.planning.dynamic import grow
+    from dvc_pin.planning.shortcut import shortcut
+
+    opts = query.options
+    roadmap, target = query.roadmap, query.target
+    cache = roadmap.visibility_cache
+    key = cache.key(query.visibility_checker, target)
+    n = query.n_base
+    V = roadmap.vertices[:n]
+    t = time.perf_counter()
+    mask = cache.mask(key, lambda start: seeing_mask(query.visibility_checker, V[start:], target), n)
+    h = np.linalg.norm(V - query.q_goal, axis=1)
+    query.timings["prune"] = time.perf_counter() - t
+    t = time.perf_counter()
+    _connect(query, np.flatnonzero(mask))
+    query.timings["connect"] = time.perf_counter() - t
+    extra = query.extra_vertices
+    deadline = t0 + (np.inf if opts.max_time is None else float(opts.max_time))
+    max_expansions = np.inf if opts.max_expansions is None else int(opts.max_expansions)
+    expansions = rounds = 0
+    rng = np.random.default_rng(opts.seed)
+
+    def allowed(u: int) -> bool:
+        return u < 0 or (mask[u] if u < n else u in extra)
+
+    def heuristic(u: int) -> float:
+        if u == GOAL:
+            return 0.0
+        if 0 <= u < n:
+            return float(h[u])
+        return float(np.linalg.norm(query._q(u) - query.q_goal))
+
+    def finish(result: PlanResult, before: float = float("nan")) -> PlanResult:
+        return dataclasses.replace(result, expansions=expansions, seeing_vertices=int(mask.sum()),
+                                   dynamic_vertices=len(extra), length_before_shortcut=before)
+
+    while True:
+        if time.perf_counter() >= deadline:
+            return finish(query._fail(t0, f"gave up: the time budget max_time={opts.max_time} s ran out "
+                                          f"after {query._calls} A* calls"))
+        t = time.perf_counter()
+        query._calls += 1
+        path, spent = astar(query._overlay.neighbours, START, heuristic, allowed, query.rejected,
+                            max_expansions - expansions)
+        expansions += spent
+        query.timings["dijkstra"] += time.perf_counter() - t
+        if path is None:
+            if expansions >= max_expansions:
+                return finish(query._fail(t0, f"gave up: the expansion budget max_expansions="
+                                              f"{opts.max_expansions} ran out after {query._calls} A* calls"))
+            if opts.dynamic and rounds < opts.dynamic_rounds and opts.dynamic_samples > 0:
+                t = time.perf_counter()
+                grow(query, rng, rounds, deadline)
+                query.timings["dynamic"] = query.timings.get("dynamic", 0.0) + time.perf_counter() - t
+                rounds += 1
+                continue
+            return finish(query._fail(t0, (
+                f"no path of the seeing subgraph is collision-free and keeps the target in view "
+                f"({int(mask.sum())} of {n} roadmap vertices see it, {len(query.rejected)} edges "
+                f"rejected, {len(extra)} vertices added by dynamic sampling in {rounds} rounds)")))
+        for u, v in zip(path[:-1], path[1:], strict=True):
+            if time.perf_counter() >= deadline or not check_edge(query, u, v, key):
+                break  # a rejected edge: search again; the deadline: reported at the top
+        else:
+            before = float("nan")
+            if opts.shortcut:
+                t = time.perf_counter()
+                before = _length(query, path)
+                path = shortcut(query, path, deadline)
+                query.timings["shortcut"] = time.perf_counter() - t
+            return finish(query._success(t0, path), before)
+
+
+def _connect(query: Query, seeing: np.ndarray) -> None:
+    """Join start and goal to their ``k_connect`` nearest seeing vertices, edges unchecked.
+
+    Only seeing vertices can carry a visible edge from an end (the necessary condition),
+    so the others are not joined; the edges are certified on first use, like a lazy
+    roadmap's, so a query pays only for the connections its paths use.
+    """
+    if len(seeing) == 0:
+        return
+    k = min(int(query.k_connect), len(seeing))
+    V = query.roadmap.vertices[seeing]
+    for end in (START, GOAL):
+        q = query._q(end)
+        d = np.linalg.norm(V - q, axis=1)
+        for i in np.argsort(d, kind="stable")[:k]:
+            query._overlay.join(end, int(seeing[i]), {
+                "weight": float(d[i]), "certified": False, "evaluations": 0,
+                "distance_queries": 0, "clearance_lower_bound": float("nan")})
+
+
+def _length(query: Query, nodes: list[int]) -> float:
+    qs = np.array([query._q(u) for u in nodes])
+    return float(np.linalg.norm(np.diff(qs, axis=0), axis=1).sum())

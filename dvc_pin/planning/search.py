@@ -1,0 +1,198 @@
+"""Pruning, a verdict cache and A*: the parts of a query that make it fast and decisive.
+
+The necessary condition the search is pruned by. The visibility checker certifies a
+segment ``q_a → q_b`` only if the clearance ``d`` of the target to the frustum is
+``> tolerance`` at *both* endpoints (the certifier's endpoint test, its first step; see
+:func:`dvc_pin.certifier.certify`): a segment one of whose ends does not see the target
+is refused before any bisection. So an edge of the roadmap can be certified visible
+only if both of its vertices see the target, and a path keeping the target in view can
+only pass through vertices that see it. :func:`seeing_mask` computes, for one target and
+all vertices at once (batched FK, :meth:`~dvc_pin.kinematics.CameraChain.poses`), which
+vertices pass that endpoint test, and the search is run on the *seeing subgraph* only.
+Pruning removes only edges the checker would refuse, so it never changes a verdict and
+never loses a path; a small slack (:data:`SLACK`) keeps a vertex whose clearance equals the
+tolerance to rounding (batched FK agrees with Pinocchio's to rounding, not bit for bit):
+keeping one too many is harmless, the checker still decides.
+
+The verdict cache (:class:`VerdictCache`) remembers certified visibility verdicts of
+roadmap edges per (target, visibility-checker fingerprint): the fingerprint holds the
+robot's, the camera's intrinsics, frame, bound, tolerance, evaluation cap and options,
+so another target or camera never reads a verdict made for a different one. A cached
+verdict is the checker's own result on the same segment (vertex ids are stable: vertices
+are only ever appended), so a cache hit returns what a new check would return.
+
+:func:`astar` is A* on the seeing subgraph with the heuristic ``h(n) = ‖q_n − q_goal‖``.
+Every edge's weight is the Euclidean joint-space length of its segment, ``‖q_u − q_v‖``,
+so by the triangle inequality ``h(u) <= w(u, v) + h(v)``: ``h`` is consistent (hence
+admissible), and A* with a closed set returns a shortest path of the subgraph, the path
+Dijkstra would find, while expanding only the vertices whose ``g + h`` is below its length.
+"""
+
+from __future__ import annotations
+
+import heapq
+import itertools
+import threading
+from collections import OrderedDict
+from collections.abc import Callable, Iterable, Mapping
+from typing import Any
+
+import numpy as np
+
+__all__ = ["SLACK", "VerdictCache", "astar", "checker_fingerprint", "seeing_mask"]
+
+SLACK = 1e-9  # [m] a vertex is kept when its clearance exceeds tolerance - SLACK
+GOAL = -2
+_MAX_KEYS = 16  # (target, checker) entries the cache keeps, least recently used dropped
+
+
+def seeing_mask(checker: Any, qs: np.ndarray, target: np.ndarray) -> np.ndarray:
+    """``(N,)`` bool: which rows of ``qs`` pass the visibility checker's endpoint test for ``target``.
+
+    With a :class:`~dvc_pin.visibility.VisibilityChecker` (anything with
+    ``target_in_camera_batch``, ``camera.frustum`` and ``tolerance``): one batched FK
+    over the rows, ``d = frustum.clearance(p)``, kept where ``d > tolerance - SLACK``
+    (the certifier refuses an endpoint with ``d <= tolerance``). Any other checker:
+    its own ``is_visible`` per row.
+    """
+    qs = np.asarray(qs, dtype=float)
+    if len(qs) == 0:
+        return np.zeros(0, dtype=bool)
+    batch = getattr(checker, "target_in_camera_batch", None)
+    camera = getattr(checker, "camera", None)
+    if batch is None or camera is None or not hasattr(checker, "tolerance"):
+        return np.array([bool(checker.is_visible(q, target)) for q in qs])
+    d = camera.frustum.clearance(batch(qs, target))
+    return np.asarray(d > float(checker.tolerance) - SLACK)
+
+
+def checker_fingerprint(checker: Any) -> tuple[Any, ...]:
+    """What a visibility verdict depends on besides the segment and the target.
+
+    The robot's fingerprint, the camera (its dataclass ``repr`` lists every intrinsic,
+    the margin and the depth range), the frame, the bound, the tolerance, the evaluation
+    cap and the derivative test. A checker without these attributes (a test double) is
+    identified by its ``id``: its verdicts are shared only with itself.
+    """
+    robot = getattr(checker, "robot", None)
+    camera = getattr(checker, "camera", None)
+    if robot is None or camera is None or not hasattr(robot, "fingerprint"):
+        return ("object", id(checker))
+    cached = getattr(checker, "_dvc_fingerprint", None)
+    key = (type(checker).__qualname__, repr(camera), getattr(checker, "frame", None),
+           getattr(checker, "bound", None), getattr(checker, "tolerance", None),
+           getattr(checker, "max_evaluations", None), getattr(checker, "derivative_test", None))
+    if cached is not None and cached[0] == key:
+        return cached[1]
+    fingerprint = (robot.fingerprint(), *key)
+    try:
+        checker._dvc_fingerprint = (key, fingerprint)
+    except AttributeError:  # a checker with __slots__: recompute next time
+        pass
+    return fingerprint
+
+
+class VerdictCache:
+    """Visibility verdicts of roadmap edges and seeing masks, per (target, checker fingerprint).
+
+    Thread-safe (one lock). Entries for at most ``_MAX_KEYS`` (target, checker) pairs
+    are kept, the least recently used dropped first. It never changes a verdict: it
+    returns only what the same checker said on the same segment for the same target.
+    """
+
+    def __init__(self) -> None:
+        self._lock = threading.Lock()
+        self._entries: OrderedDict[tuple[Any, ...], dict[str, Any]] = OrderedDict()
+
+    @staticmethod
+    def key(checker: Any, target: np.ndarray) -> tuple[Any, ...]:
+        """The entry's key: the target's coordinates (exact) and the checker's fingerprint."""
+        return (tuple(float(x) for x in np.asarray(target, float)), checker_fingerprint(checker))
+
+    def _entry(self, key: tuple[Any, ...]) -> dict[str, Any]:
+        entry = self._entries.get(key)
+        if entry is None:
+            entry = self._entries[key] = {"verdicts": {}, "mask": np.zeros(0, dtype=bool)}
+            while len(self._entries) > _MAX_KEYS:
+                self._entries.popitem(last=False)
+        self._entries.move_to_end(key)
+        return entry
+
+    def mask(self, key: tuple[Any, ...], compute: Callable[[int], np.ndarray], n: int) -> np.ndarray:
+        """The seeing mask of vertices ``0..n-1``; ``compute(start)`` gives rows ``start..n-1``."""
+        with self._lock:
+            have = self._entry(key)["mask"]
+        if len(have) < n:
+            have = np.concatenate([have[: len(have)], compute(len(have))])
+            with self._lock:
+                self._entry(key)["mask"] = have
+        return have[:n]
+
+    def get(self, key: tuple[Any, ...], edge: tuple[int, int]) -> Any:
+        """The cached verdict of ``edge`` (``u < v``, roadmap ids), or None."""
+        with self._lock:
+            entry = self._entries.get(key)
+            return None if entry is None else entry["verdicts"].get(edge)
+
+    def put(self, key: tuple[Any, ...], edge: tuple[int, int], verdict: Any) -> None:
+        """Remember the checker's verdict on a roadmap edge (both ends ``>= 0``)."""
+        if edge[0] < 0 or edge[1] < 0:
+            return
+        with self._lock:
+            self._entry(key)["verdicts"][edge] = verdict
+
+    def __len__(self) -> int:
+        with self._lock:
+            return sum(len(e["verdicts"]) for e in self._entries.values())
+
+
+def astar(
+    neighbours: Callable[[int], Iterable[tuple[int, Mapping[str, Any]]]],
+    source: int,
+    heuristic: Callable[[int], float],
+    allowed: Callable[[int], bool],
+    rejected: set[tuple[int, int]],
+    max_expansions: float,
+) -> tuple[list[int] | None, int]:
+    """A shortest path from ``source`` to ``GOAL`` on the allowed vertices, and the expansions made.
+
+    Args:
+        neighbours: ``u -> (v, edge data with "weight")``.
+        source: where to start.
+        heuristic: ``h(n)``, consistent (see the module's docstring); ``h(GOAL) = 0``.
+        allowed: whether a vertex may be entered (the seeing subgraph).
+        rejected: edges ``(min, max)`` hidden from the search.
+        max_expansions: stop after this many expansions (the path is then None).
+
+    Returns:
+        ``(path or None, expansions)``. The heap is keyed by ``(g + h, insertion count)``.
+    """
+    g: dict[int, float] = {source: 0.0}
+    pred: dict[int, int] = {}
+    closed: set[int] = set()
+    counter = itertools.count()
+    fringe: list[tuple[float, int, int]] = [(heuristic(source), next(counter), source)]
+    expansions = 0
+    while fringe:
+        _, _, v = heapq.heappop(fringe)
+        if v in closed:
+            continue
+        if v == GOAL:
+            path = [GOAL]
+            while path[-1] in pred:
+                path.append(pred[path[-1]])
+            return path[::-1], expansions
+        if expansions >= max_expansions:
+            return None, expansions
+        closed.add(v)
+        expansions += 1
+        g_v = g[v]
+        for u, data in neighbours(v):
+            if u in closed or ((v, u) if v <= u else (u, v)) in rejected or not allowed(u):
+                continue
+            g_u = g_v + data["weight"]
+            if g_u < g.get(u, np.inf):
+                g[u] = g_u
+                pred[u] = v
+                heapq.heappush(fringe, (g_u + heuristic(u), next(counter), u))
+    return None, expansions
