@@ -9,6 +9,8 @@ built-in ones read the tool frame from the scene (:func:`tool_frame_of`).
   the tool frame lands in the scene's sampling volume.
 - :func:`sample_poses` (``"poses"``): tool positions uniform in the volume with random
   orientations, solved by IK.
+- :func:`sample_views` (``"view"``): camera poses looking into the scene's region of
+  interest, solved by IK, mixed with joint samples (:mod:`dvc_pin.planning.view_sampler`).
 
 Why joints. The default sampler (``sampler="joints"``) draws configurations uniformly in
 the joint box and keeps those whose tool frame lands in the scene's sampling volume and
@@ -40,7 +42,8 @@ if TYPE_CHECKING:
     from dvc_pin.kinematics.robot import Robot
     from dvc_pin.scene.loader import Scene
 
-__all__ = ["SAMPLERS", "draw_vertices", "resolve_sampler", "sample_joints", "sample_poses", "tool_frame_of"]
+__all__ = ["SAMPLERS", "draw_vertices", "resolve_sampler", "sample_joints", "sample_poses", "sample_views",
+           "tool_frame_of"]
 
 _DEFAULT_TOOL_FRAME = "tool0"
 
@@ -109,7 +112,19 @@ def sample_poses(
     return (np.array(found) if found else np.empty((0, robot.nq))), n
 
 
-SAMPLERS: dict[str, Sampler] = {"joints": sample_joints, "poses": sample_poses}
+def sample_views(
+    robot: Robot, scene: Scene | None, rng: np.random.Generator, n: int
+) -> tuple[np.ndarray, int]:
+    """``"view"``: cameras looking into the region of interest, mixed with joint samples.
+
+    See :mod:`dvc_pin.planning.view_sampler` (the mixing ratio is its ``VIEW_FRACTION``).
+    """
+    from dvc_pin.planning.view_sampler import sample_view_mix
+
+    return sample_view_mix(robot, scene, rng, n)
+
+
+SAMPLERS: dict[str, Sampler] = {"joints": sample_joints, "poses": sample_poses, "view": sample_views}
 
 
 def resolve_sampler(sampler: str | Sampler) -> tuple[str, Sampler]:

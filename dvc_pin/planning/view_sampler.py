@@ -1,0 +1,186 @@
+"""``sampler="view"``: vertices whose camera looks into the scene's region of interest.
+
+The paper names sampling "in areas with high visibility" as its future work; this is it.
+A vertex is made in four steps (:func:`sample_views`):
+
+1. a point ``P`` uniform in the region of interest (:func:`region_of_interest`: the inside
+   of the scene's bin, else its sampling volume, or a box the caller gives);
+2. where ``P`` should appear in the image: a pixel uniform in the image shrunk to
+   :data:`IMAGE_FRACTION` of its size about the principal point, i.e. a ray ``r̂`` of the
+   camera frame at an off-axis angle anywhere up to the field of view, not only the
+   optical axis;
+3. the camera's pose: a viewing direction ``u`` (camera → ``P``) within :data:`MAX_TILT` of
+   straight down (the region is open upwards), a distance ``ρ`` uniform in the camera's
+   useful depth range (``near``/``far`` of the camera when set, else :data:`DEPTH_RANGE`),
+   the rotation ``R_0`` taking ``r̂`` to ``u`` (Rodrigues, the shortest rotation) followed
+   by a roll ``φ ~ U(0, 2π)`` about ``u``; so ``R = Rot(u, φ) R_0``, ``c = P − ρ u``, and
+   ``P = c + ρ R r̂`` lands on the chosen pixel;
+4. IK for the camera frame (:func:`~dvc_pin.kinematics.solve_ik`) to that pose, within
+   the joint limits, started with probability :data:`RANDOM_INIT` from a uniform random
+   configuration (new IK branches) and otherwise from an earlier view's solution (which
+   converges three times as often as a random start on the bin cell: the arm is already
+   above the region, camera down); a pose IK cannot reach gives no vertex. The roadmap
+   then keeps the candidates that are collision-free.
+
+Mixed with the joint sampler: :func:`sample_view_mix` (the registered ``"view"``) makes
+``n · VIEW_FRACTION`` view draws, then draws uniform joint samples
+(:func:`~dvc_pin.planning.samplers.sample_joints`) until as many joint candidates as view
+candidates are in hand, ``(1 − VIEW_FRACTION) / VIEW_FRACTION`` per view (at most
+:data:`MAX_JOINT_DRAWS` per draw asked), and returns them in a seeded random order: of
+the candidates, :data:`VIEW_FRACTION` are views. Views put
+vertices where the target is seen; uniform joint samples keep the roadmap connected
+between those regions (a roadmap of views only is a set of islands, one per IK branch
+and viewpoint). Every draw comes from the rng, so a roadmap depends on its seed only.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+import pinocchio as pin
+
+from dvc_pin.errors import IKError
+
+if TYPE_CHECKING:
+    from dvc_pin.camera import PinholeCamera
+    from dvc_pin.kinematics.robot import Robot
+    from dvc_pin.scene.loader import Scene
+
+__all__ = ["DEPTH_RANGE", "IMAGE_FRACTION", "MAX_JOINT_DRAWS", "MAX_TILT", "RANDOM_INIT", "VIEW_FRACTION",
+           "region_of_interest", "sample_view_mix", "sample_views", "view_pose"]
+
+VIEW_FRACTION = 0.5  # of the candidates made by views, the rest uniform in joints
+MAX_JOINT_DRAWS = 100  # joint draws per draw asked, at most, to match the views
+DEPTH_RANGE = (0.5, 1.5)  # [m] camera-to-point distances when the camera has no near/far
+IMAGE_FRACTION = 0.8  # the pixel is drawn in the image shrunk to this fraction of its size
+MAX_TILT = np.deg2rad(50.0)  # [rad] largest angle of the viewing direction from straight down
+RANDOM_INIT = 0.25  # IK starts from a random configuration this often, else from an earlier view's
+_IK = {"position_tolerance": 1e-4, "rotation_tolerance": 1e-3, "max_iterations": 40}
+
+
+def region_of_interest(scene: Scene | None) -> tuple[np.ndarray, np.ndarray]:
+    """``(lower, upper)`` of the box the view sampler draws points in, world frame [m].
+
+    The inside of the scene's bin (its ``*/wall_x±``, ``*/wall_y±`` and ``*/floor`` parts,
+    axis-aligned boxes): between the walls' inner faces, from the floor's top to the
+    walls' top. Without a bin, the scene's sampling volume.
+
+    Raises:
+        BadParameterError: neither a bin nor a sampling volume.
+    """
+    from dvc_pin.errors import BadParameterError
+
+    if scene is not None:
+        boxes: dict[str, tuple[np.ndarray, np.ndarray]] = {}
+        for ob in scene.obstacles:
+            part = ob.name.rsplit("/", 1)[-1]
+            if ob.kind == "box" and part in ("wall_x-", "wall_x+", "wall_y-", "wall_y+", "floor"):
+                half = np.abs(ob.placement.rotation) @ (np.asarray(ob.size["size"], float) / 2)
+                centre = ob.placement.translation
+                boxes[part] = (centre - half, centre + half)
+        if len(boxes) >= 4 and all(k in boxes for k in ("wall_x-", "wall_x+", "wall_y-", "wall_y+")):
+            lower = np.array([boxes["wall_x-"][1][0], boxes["wall_y-"][1][1],
+                              boxes["floor"][1][2] if "floor" in boxes else boxes["wall_x-"][0][2]])
+            upper = np.array([boxes["wall_x+"][0][0], boxes["wall_y+"][0][1], boxes["wall_x-"][1][2]])
+            if np.all(lower < upper):
+                return lower, upper
+        if scene.sampling_volume is not None:
+            return scene.sampling_volume.lower, scene.sampling_volume.upper
+    raise BadParameterError("the 'view' sampler needs a scene with a bin or a sampling_volume")
+
+
+def _rotation_between(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """The shortest rotation taking unit ``a`` to unit ``b`` (Rodrigues)."""
+    axis = np.cross(a, b)
+    s, c = np.linalg.norm(axis), float(a @ b)
+    if s < 1e-12:
+        if c > 0:
+            return np.eye(3)
+        perp = np.cross(a, [1.0, 0.0, 0.0] if abs(a[0]) < 0.9 else [0.0, 1.0, 0.0])
+        return pin.AngleAxis(np.pi, perp / np.linalg.norm(perp)).toRotationMatrix()
+    return pin.AngleAxis(float(np.arctan2(s, c)), axis / s).toRotationMatrix()
+
+
+def view_pose(camera: PinholeCamera, point: np.ndarray, rng: np.random.Generator,
+              depth_range: tuple[float, float]) -> pin.SE3:
+    """A camera pose ``T_world_camera`` from which ``point`` lands at a random pixel (steps 2–3)."""
+    x0, x1 = camera.x_range
+    y0, y1 = camera.y_range
+    ox, oy = camera.principal_point
+    f = IMAGE_FRACTION
+    pixel = (ox + f * rng.uniform(x0 - ox, x1 - ox), oy + f * rng.uniform(y0 - oy, y1 - oy))
+    ray = camera.ray(*pixel)
+    ray /= np.linalg.norm(ray)
+    tilt = np.arccos(rng.uniform(np.cos(MAX_TILT), 1.0))  # uniform on the spherical cap
+    azimuth = rng.uniform(0.0, 2 * np.pi)
+    u = np.array([np.sin(tilt) * np.cos(azimuth), np.sin(tilt) * np.sin(azimuth), -np.cos(tilt)])
+    roll = pin.AngleAxis(float(rng.uniform(0.0, 2 * np.pi)), u).toRotationMatrix()
+    R = roll @ _rotation_between(ray, u)
+    rho = rng.uniform(*depth_range)
+    return pin.SE3(R, np.asarray(point, float) - rho * u)
+
+
+def sample_views(
+    robot: Robot, scene: Scene | None, rng: np.random.Generator, n: int, *,
+    camera: PinholeCamera | None = None, frame: str | None = None,
+    region: tuple[Any, Any] | None = None,
+) -> tuple[np.ndarray, np.ndarray]:
+    """``n`` view draws: the configurations IK found and the point each one looks at.
+
+    Args:
+        robot: the robot.
+        scene: the scene (its bin or sampling volume, its camera frame).
+        rng: the only source of randomness.
+        n: view draws to make.
+        camera: the camera (default the paper's); its ``near``/``far`` set the depth range.
+        frame: the camera frame (default the scene's ``camera_frame``).
+        region: ``(lower, upper)`` of the points (default :func:`region_of_interest`).
+
+    Returns:
+        ``(qs (m, nq), points (m, 3))`` with ``m <= n`` (a pose IK cannot reach is dropped).
+    """
+    from dvc_pin.camera import PinholeCamera
+    from dvc_pin.kinematics.ik import solve_ik
+
+    camera = camera or PinholeCamera.paper()
+    frame = frame or (scene.camera_frame if scene is not None else "tool0")
+    lower, upper = (np.asarray(r, float) for r in (region or region_of_interest(scene)))
+    depth = (camera.near or DEPTH_RANGE[0], camera.far or DEPTH_RANGE[1])
+    qs: list[np.ndarray] = []
+    points = []
+    for _ in range(int(n)):
+        point = rng.uniform(lower, upper)
+        pose = view_pose(camera, point, rng, depth)
+        if not qs or rng.uniform() < RANDOM_INIT:
+            q_init = rng.uniform(robot.lower, robot.upper)
+        else:
+            q_init = qs[int(rng.integers(len(qs)))]
+        try:
+            result = solve_ik(robot, frame, pose, q_init, seed=None, **_IK)
+        except IKError:
+            continue
+        qs.append(result.q)
+        points.append(point)
+    if not qs:
+        return np.empty((0, robot.nq)), np.empty((0, 3))
+    return np.array(qs), np.array(points)
+
+
+def sample_view_mix(
+    robot: Robot, scene: Scene | None, rng: np.random.Generator, n: int
+) -> tuple[np.ndarray, int]:
+    """The ``"view"`` sampler: :data:`VIEW_FRACTION` of the draws by views, the rest uniform in joints."""
+    from dvc_pin.planning.samplers import sample_joints
+
+    n_view = max(1, int(round(VIEW_FRACTION * n)))
+    views, _ = sample_views(robot, scene, rng, n_view)
+    wanted = int(np.ceil(len(views) * (1.0 - VIEW_FRACTION) / VIEW_FRACTION))
+    joints, drawn = [], n_view
+    while sum(len(j) for j in joints) < wanted and drawn < MAX_JOINT_DRAWS * n:
+        batch, k = sample_joints(robot, scene, rng, max(64, n))
+        joints.append(batch)
+        drawn += k
+    joint = np.concatenate(joints)[:wanted] if joints else np.empty((0, robot.nq))
+    candidates = np.concatenate([views, joint])
+    return candidates[rng.permutation(len(candidates))], drawn
