@@ -226,7 +226,7 @@ def test_a_start_joined_to_no_vertex_is_a_failure_not_an_exception(irb6600):
 
     roadmap.collision_checker = _Walled()
     result = roadmap.plan(q_s, q_g, np.array([3.0, 0.0, 1.5]), _Blindfold(roadmap.vertices, []),
-                          k_connect=2)
+                          k_connect=2, replan="paper")
     assert not result.success and "no path" in result.reason
     assert [v.passed for v in result.checked] == [False, False, True, True]
 
@@ -385,7 +385,8 @@ def test_planned_path_survives_dense_rechecks(lazy, eager, cell):
 
 
 def test_replanning_happens_and_the_rejected_edge_really_loses_the_target(eager, cell):
-    result = eager.plan(cell["q_start"], cell["q_goal"], cell["target"], cell["visibility"])
+    result = eager.plan(cell["q_start"], cell["q_goal"], cell["target"], cell["visibility"],
+                        replan="paper")
     assert result.success and result.dijkstra_calls > 1 and result.edges_rejected >= 1
     rejected = [v for v in result.checked if v.kind == "visibility" and not v.passed]
     assert len(rejected) == result.dijkstra_calls - 1

@@ -141,6 +141,9 @@ class VerdictCache:
         with self._lock:
             self._entry(key)["verdicts"][edge] = verdict
 
+    def __reduce__(self) -> tuple[type[VerdictCache], tuple[()]]:
+        return (VerdictCache, ())  # a copy starts empty (the lock cannot be pickled)
+
     def __len__(self) -> int:
         with self._lock:
             return sum(len(e["verdicts"]) for e in self._entries.values())
