@@ -3,9 +3,10 @@
 Builds (or loads) a roadmap of certified collision-free edges for the IRB6600 cell of
 ``scenes/bin_picking.yaml``, turns the pick command for the 10 cm tool into the goal
 configuration by IK, and plans a path from the start above the bin along which the pick
-point never leaves the camera's image. Prints the roadmap's statistics, the Dijkstra
-calls (the paper: 16), the trajectories of the path (the paper: 3), every edge checked
-with its certified verdicts, and timings; writes ``image_trajectory.png`` (Fig. 9: the
+point never leaves the camera's image (by default ``replan="lazy"``, shortcut; the paper's
+scheme runs beside it). Prints the roadmap's statistics, the paper's scheme's Dijkstra
+calls (the paper: 16) and trajectories (the paper: 3), the query's summary, every edge
+checked with its certified verdicts, and timings; writes ``image_trajectory.png`` (Fig. 9: the
 target's image trajectory, ending at the image centre because the tool lies on the
 optical axis) and ``path.json`` into the output folder.
 """
@@ -40,9 +41,15 @@ def register(subparsers) -> None:
         "--lazy", action="store_true", help="certify edges on first use instead of at build time"
     )
     parser.add_argument(
-        "--replan", choices=("paper", "restart"), default="paper",
-        help="after a failing edge, search again from its first vertex (paper) or the start",
+        "--replan", choices=("lazy", "paper", "restart"), default="lazy",
+        help="lazy: A* on the vertices that see the target, edges checked on use, dynamic "
+             "sampling (default); paper: after a failing edge, Dijkstra again from its first "
+             "vertex; restart: Dijkstra again from the start",
     )
+    parser.add_argument("--no-shortcut", action="store_true",
+                        help="keep the roadmap path as found (default: shortcut it, lazy only)")
+    parser.add_argument("--sampler", choices=("joints", "poses", "view"), default="joints",
+                        help="roadmap vertices: uniform joints (default), tool poses, or camera views")
     parser.add_argument("--start", default="start", help="named configuration of the scene")
     parser.add_argument("--target", default="pick", help="named target of the scene")
     parser.add_argument(
@@ -90,7 +97,7 @@ def run(args: argparse.Namespace) -> int:
     """Build or load the roadmap, plan, print, and write the figure and the path."""
     from dvc_pin.camera import PinholeCamera
     from dvc_pin.collision import CollisionChecker
-    from dvc_pin.planning import Roadmap, SerialExecutor
+    from dvc_pin.planning import Query, Roadmap, SerialExecutor
     from dvc_pin.scene import load_scene
     from dvc_pin.visibility import VisibilityChecker
 
@@ -128,7 +135,7 @@ def run(args: argparse.Namespace) -> int:
 
     roadmap = None
     options = {"n_vertices": args.vertices, "k_neighbours": args.neighbours, "seed": args.seed,
-               "lazy": bool(args.lazy)}
+               "lazy": bool(args.lazy), "sampler": args.sampler}
     if args.roadmap is not None and args.roadmap.is_file():
         try:
             roadmap = Roadmap.load(args.roadmap, robot, scene, collision_checker=collision)
@@ -144,7 +151,7 @@ def run(args: argparse.Namespace) -> int:
         executor = SerialExecutor() if args.workers == 1 else None
         roadmap = Roadmap.build(
             robot, scene, collision, n_vertices=args.vertices, k_neighbours=args.neighbours,
-            seed=args.seed, lazy=args.lazy, executor=executor,
+            seed=args.seed, lazy=args.lazy, executor=executor, sampler=args.sampler,
             progress=not args.no_progress and sys.stderr.isatty(),
             workers=args.workers,
         )
@@ -155,10 +162,22 @@ def run(args: argparse.Namespace) -> int:
     for line in roadmap.stats.summary().splitlines():
         print("  " + line)
 
-    result = roadmap.plan(q_start, q_goal, target, visibility, replan=args.replan)
+    if args.replan != "paper":  # the paper's scheme beside it, on the roadmap as it is (only read)
+        paper = Query(roadmap, q_start, q_goal, target, visibility, replan="paper").run()
+        print(f"\npaper's scheme (replan='paper'): {'success' if paper.success else 'failed'}, "
+              f"{paper.dijkstra_calls} Dijkstra calls (paper: 16), {paper.n_trajectories} "
+              f"trajectories (paper: 3), {paper.timings['total'] * 1e3:.0f} ms")
+    options = {"shortcut": not args.no_shortcut} if args.replan == "lazy" else {}
+    result = roadmap.plan(q_start, q_goal, target, visibility, replan=args.replan, **options)
+    if result.dynamic_vertices and args.roadmap is not None:
+        roadmap.save(args.roadmap)
+        print(f"roadmap with {result.dynamic_vertices} vertices added by dynamic sampling saved to "
+              f"{args.roadmap}")
     print(f"\nquery (replan={args.replan!r}):")
-    print(f"  Dijkstra calls: {result.dijkstra_calls} (paper: 16)")
-    print(f"  edges rejected: {result.edges_rejected}")
+    for line in result.summary().splitlines():
+        print("  " + line)
+    if args.replan == "paper":
+        print(f"  Dijkstra calls: {result.dijkstra_calls} (paper: 16)")
     connect = [v for v in result.checked if v.kind == "connect"]
     if connect:
         for end, label in ((Roadmap.START, "start"), (Roadmap.GOAL, "goal")):
@@ -182,6 +201,9 @@ def run(args: argparse.Namespace) -> int:
         "q_start": q_start.tolist(), "q_goal": q_goal.tolist(), "replan": args.replan,
         "success": result.success, "reason": result.reason,
         "dijkstra_calls": result.dijkstra_calls, "edges_rejected": result.edges_rejected,
+        "path_length": result.path_length, "length_before_shortcut": (
+            result.length_before_shortcut if np.isfinite(result.length_before_shortcut) else None),
+        "dynamic_vertices": result.dynamic_vertices,
         "trajectories": result.n_trajectories, "nodes": list(result.nodes),
         "waypoints": result.waypoints.tolist(), "timings_s": result.timings,
         "roadmap": {**roadmap.params, "edges": roadmap.graph.number_of_edges(),
@@ -240,7 +262,7 @@ def _figure(points: np.ndarray, waypoints_px, camera, result, path: Path) -> Non
     plot_image_trajectory(
         points, camera, ax,
         title=(f"Target in the image: {result.n_trajectories} trajectories, "
-               f"{result.dijkstra_calls} Dijkstra calls"),
+               f"{result.dijkstra_calls} {'A*' if result.replan == 'lazy' else 'Dijkstra'} calls"),
     )
     wp = np.asarray(waypoints_px)
     ax.plot(wp[:, 0], wp[:, 1], "o", color="black", ms=4, label="waypoints", zorder=5)

@@ -105,9 +105,10 @@ class EdgeVerdict:
     Attributes:
         u, v: roadmap vertex ids (``Roadmap.START``/``Roadmap.GOAL`` for the query's ends),
             in the direction travelled.
-        kind: ``"visibility"``, ``"collision"`` (a lazy edge certified on use) or
+        kind: ``"visibility"``, ``"collision"`` (a lazy edge certified on use),
             ``"connect"`` (an edge joining the start or goal, certified collision-free
-            when they are connected to an eager roadmap).
+            when they are connected to an eager roadmap), or ``"shortcut-visibility"`` /
+            ``"shortcut-collision"`` (a straight segment tried by shortcutting).
         passed: certified.
         evaluations: Eq. (1) tests spent.
         reason: the checker's reason when it failed, else ``""``.

@@ -35,11 +35,11 @@ def _certified_segment(query: Query, u: int, v: int) -> bool:
     t = time.perf_counter()
     vis = query.visibility_checker.check(query._q(u), query._q(v), query.target)
     query.timings["visibility"] += time.perf_counter() - t
-    query.checked.append(EdgeVerdict(u, v, "shortcut", bool(vis.visible), int(vis.evaluations),
+    query.checked.append(EdgeVerdict(u, v, "shortcut-visibility", bool(vis.visible), int(vis.evaluations),
                                      "" if vis.visible else str(vis.reason)))
     if not vis.visible:
         return False
-    if not query._certify_collision(u, v, "shortcut"):
+    if not query._certify_collision(u, v, "shortcut-collision"):
         return False
     query.visibility[k] = vis  # only a segment certified both ways is recorded for the path
     return True

@@ -56,7 +56,8 @@ DEPTH_RANGE = (0.5, 1.5)  # [m] camera-to-point distances when the camera has no
 IMAGE_FRACTION = 0.8  # the pixel is drawn in the image shrunk to this fraction of its size
 MAX_TILT = np.deg2rad(50.0)  # [rad] largest angle of the viewing direction from straight down
 RANDOM_INIT = 0.25  # IK starts from a random configuration this often, else from an earlier view's
-_IK = {"position_tolerance": 1e-4, "rotation_tolerance": 1e-3, "max_iterations": 40}
+IK_TOLERANCES = (1e-4, 1e-3)  # [m], [rad]: a view need not be exact, its vertex is what it is
+IK_ITERATIONS = 40
 
 
 def region_of_interest(scene: Scene | None) -> tuple[np.ndarray, np.ndarray]:
@@ -157,7 +158,8 @@ def sample_views(
         else:
             q_init = qs[int(rng.integers(len(qs)))]
         try:
-            result = solve_ik(robot, frame, pose, q_init, seed=None, **_IK)
+            result = solve_ik(robot, frame, pose, q_init, seed=None, position_tolerance=IK_TOLERANCES[0],
+                              rotation_tolerance=IK_TOLERANCES[1], max_iterations=IK_ITERATIONS)
         except IKError:
             continue
         qs.append(result.q)
@@ -176,7 +178,8 @@ def sample_view_mix(
     n_view = max(1, int(round(VIEW_FRACTION * n)))
     views, _ = sample_views(robot, scene, rng, n_view)
     wanted = int(np.ceil(len(views) * (1.0 - VIEW_FRACTION) / VIEW_FRACTION))
-    joints, drawn = [], n_view
+    joints: list[np.ndarray] = []
+    drawn = n_view
     while sum(len(j) for j in joints) < wanted and drawn < MAX_JOINT_DRAWS * n:
         batch, k = sample_joints(robot, scene, rng, max(64, n))
         joints.append(batch)
