@@ -3,9 +3,13 @@
 When the seeing subgraph holds no path from start to goal (:mod:`~dvc_pin.planning.lazy`),
 :func:`grow` draws configurations along the joint-space interpolation between start and
 goal, ``q = q_start + s (q_goal − q_start) + ε`` with ``s ~ U(0, 1)`` and
-``ε ~ N(0, σ_r² I)``, ``σ_r = (r + 1) · dynamic_spread`` in round ``r`` (the search widens
-round by round), and keeps those within the joint limits that see the target (the
-endpoint test of :func:`~dvc_pin.planning.search.seeing_mask`) and are collision-free.
+``ε ~ N(0, σ_r² I)``, ``σ_r = 2^(r − 2) · dynamic_spread`` in round ``r`` (:func:`spread`: the
+first rounds stay close, because an end whose target sits near the image border keeps
+it in view only under small motions; later rounds widen); and as many by IK on camera
+poses along the screw motion between the start's and the goal's camera poses, slightly
+turned (:func:`_camera_interpolation`). It keeps those within the joint limits that see
+the target (the endpoint test of :func:`~dvc_pin.planning.search.seeing_mask`) and are
+collision-free.
 Draws near ``s = 0`` and ``s = 1`` fill the neighbourhoods of the start's and goal's camera
 poses, the rest the gap between them. Each kept vertex is joined to its ``k_connect``
 nearest among the seeing roadmap vertices, the vertices added before it, the start and
@@ -34,10 +38,15 @@ if TYPE_CHECKING:
     from dvc_pin.planning.query import Query
     from dvc_pin.planning.roadmap import Roadmap
 
-__all__ = ["commit_vertices", "grow"]
+__all__ = ["commit_vertices", "grow", "spread"]
 
 START, GOAL = -1, -2
 _DRAWS_PER_VERTEX = 30  # candidates drawn per vertex wanted
+
+
+def spread(dynamic_spread: float, round_: int) -> float:
+    """``σ_r = 2^(r − 2) · dynamic_spread`` [rad], the joint perturbation of round ``r``."""
+    return float(dynamic_spread) * 2.0 ** (round_ - 2)
 
 
 def _edge_data(q_a: np.ndarray, q_b: np.ndarray) -> dict[str, object]:
@@ -52,8 +61,10 @@ def grow(query: Query, rng: np.random.Generator, round_: int, deadline: float) -
     q_s, q_g = query.q_start, query.q_goal
     tries = int(opts.dynamic_samples) * _DRAWS_PER_VERTEX
     s = rng.uniform(0.0, 1.0, size=(tries, 1))
-    noise = rng.normal(0.0, (round_ + 1) * float(opts.dynamic_spread), size=(tries, robot.nq))
+    noise = rng.normal(0.0, spread(opts.dynamic_spread, round_), size=(tries, robot.nq))
     candidates = q_s + s * (q_g - q_s) + noise
+    candidates = np.concatenate([_camera_interpolation(query, rng, int(opts.dynamic_samples), round_),
+                                 candidates])
     inside = np.all((candidates >= robot.lower) & (candidates <= robot.upper), axis=1)
     candidates = candidates[inside]
     candidates = candidates[seeing_mask(query.visibility_checker, candidates, query.target)]
@@ -86,6 +97,43 @@ def grow(query: Query, rng: np.random.Generator, round_: int, deadline: float) -
         for end in (START, GOAL):
             query._overlay.join(end, new_id, _edge_data(q, query._q(end)))
     return len(kept)
+
+
+def _camera_interpolation(query: Query, rng: np.random.Generator, n: int, round_: int) -> np.ndarray:
+    """Up to ``n`` configurations by IK on camera poses between the start's and the goal's.
+
+    The pose ``T(s) = T_a exp(s log(T_a⁻¹ T_b))`` (the screw motion from the start's camera
+    pose to the goal's), turned about the camera's origin by a small random rotation
+    (``σ_r / 2`` rad per axis), solved by IK from the joint
+    interpolation at ``s``; these keep the camera between two poses that see the target,
+    so they see it far more often than joint perturbations when start and goal lie on
+    different IK branches. A visibility checker without a ``frame`` gives none.
+    """
+    import pinocchio as pin
+
+    from dvc_pin.errors import IKError
+    from dvc_pin.kinematics.ik import solve_ik
+
+    frame = getattr(query.visibility_checker, "frame", None)
+    robot = query.roadmap.robot
+    if frame is None or n == 0:
+        return np.empty((0, robot.nq))
+    T_a, T_b = robot.fk(query.q_start, frame), robot.fk(query.q_goal, frame)
+    screw = pin.log6(T_a.inverse() * T_b).vector
+    turn_spread = 0.5 * spread(query.options.dynamic_spread, round_)
+    found = []
+    for _ in range(n):
+        s = float(rng.uniform(0.0, 1.0))
+        turn = pin.exp3(rng.normal(0.0, turn_spread, size=3))
+        pose = T_a * pin.exp6(s * screw)
+        pose = pin.SE3(pose.rotation @ turn, pose.translation)
+        q_init = query.q_start + s * (query.q_goal - query.q_start)
+        try:
+            found.append(solve_ik(robot, frame, pose, q_init, seed=None, position_tolerance=1e-4,
+                                  rotation_tolerance=1e-3, max_iterations=40).q)
+        except IKError:
+            continue
+    return np.array(found).reshape(-1, robot.nq)
 
 
 def commit_vertices(roadmap: Roadmap, query: Query) -> int:

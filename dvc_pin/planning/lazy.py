@@ -56,8 +56,8 @@ class LazyOptions:
         dynamic: add seeing vertices when the seeing subgraph holds no path.
         dynamic_samples: vertices added per round of dynamic sampling.
         dynamic_rounds: rounds of dynamic sampling at most.
-        dynamic_spread: standard deviation of the joint perturbation of the first round
-            [rad]; round ``r`` uses ``(r + 1)`` times it.
+        dynamic_spread: standard deviation of the joint perturbation of round 2 [rad];
+            round ``r`` uses ``2^(r − 2)`` times it (:func:`~dvc_pin.planning.dynamic.spread`).
         shortcut: straighten the path found (:mod:`~dvc_pin.planning.shortcut`).
         seed: seed of the query's random draws (dynamic sampling).
     """
@@ -67,7 +67,7 @@ class LazyOptions:
     dynamic: bool = True
     dynamic_samples: int = 24
     dynamic_rounds: int = 6
-    dynamic_spread: float = 0.15
+    dynamic_spread: float = 0.2
     shortcut: bool = False
     seed: int = 0
 

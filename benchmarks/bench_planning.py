@@ -1,0 +1,137 @@
+"""Planning figures in the bin-picking cell: many pick points, one roadmap, three schemes.
+
+1. Two roadmaps with the same size and seed, ``sampler="joints"`` and ``sampler="view"``:
+   build times (sampling, neighbours, edges) and the fraction of their vertices that see
+   a random target on the bin floor (mean over the queries' targets).
+2. ``--queries`` queries (default 50) on the view roadmap, each between two random
+   collision-free configurations that see a random bin-floor target (cameras placed by
+   :func:`~dvc_pin.planning.view_sampler.sample_views` aimed at that point, not roadmap
+   vertices), planned side by side with ``replan="paper"``, ``"restart"`` (capped at
+   ``--max-dijkstra`` calls, a capped query counting as a failure) and the default
+   ``"lazy"``: success rate, median and slowest query time (start/goal connection
+   included), searches. Paper and restart run as read-only :class:`~dvc_pin.planning.Query`
+   objects; lazy runs through ``Roadmap.plan``, so the roadmap keeps the vertices dynamic
+   sampling adds, as it would in use.
+
+The issue's figures are for 1000 vertices / 100 neighbours, eager. ``--small`` runs 200 / 20
+(a quick look on a shared machine).
+
+Run: ``python benchmarks/bench_planning.py [--vertices 1000 --neighbours 100 --queries 50]
+[--small] [--lazy] [--workers N]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+import numpy as np
+
+from dvc_pin.camera import PinholeCamera
+from dvc_pin.collision import CollisionChecker
+from dvc_pin.planning import Query, Roadmap
+from dvc_pin.planning.search import seeing_mask
+from dvc_pin.planning.view_sampler import region_of_interest, sample_views
+from dvc_pin.scene import load_scene
+from dvc_pin.visibility import VisibilityChecker
+
+FLOOR_BAND = (0.02, 0.15)  # [m] targets this high above the bin's inside bottom
+WALL_GAP = 0.10  # [m] targets this far from the walls
+
+
+def bin_floor_targets(scene, rng, n):
+    """``(n, 3)`` random points just above the bin's floor, away from its walls."""
+    lower, upper = region_of_interest(scene)
+    xy = rng.uniform(lower[:2] + WALL_GAP, upper[:2] - WALL_GAP, size=(n, 2))
+    z = lower[2] + rng.uniform(*FLOOR_BAND, size=(n, 1))
+    return np.hstack([xy, z])
+
+
+def seeing_configurations(scene, collision, visibility, target, rng, k=2, tries=60):
+    """``k`` collision-free configurations that see ``target`` (IK on cameras aimed at it)."""
+    found = []
+    for _ in range(tries):
+        qs, _ = sample_views(scene.robot, scene, rng, 4, region=(target, target))
+        for q in qs:
+            if seeing_mask(visibility, q[None], target)[0] and collision.is_valid(q):
+                found.append(q)
+        if len(found) >= k:
+            return found[:k]
+    return None
+
+
+def _row(name, results, times):
+    ok = [r.success for r in results]
+    searches = [r.dijkstra_calls for r in results]
+    return (f"{name:<8} {sum(ok):>3}/{len(ok):<3} {100 * np.mean(ok):6.1f}% "
+            f"{1e3 * np.median(times):10.1f} {1e3 * np.max(times):10.1f} "
+            f"{np.median(searches):9.0f} {np.max(searches):8.0f}")
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--vertices", type=int, default=1000)
+    parser.add_argument("--neighbours", type=int, default=100)
+    parser.add_argument("--queries", type=int, default=50)
+    parser.add_argument("--seed", type=int, default=7)
+    parser.add_argument("--small", action="store_true", help="200 vertices / 20 neighbours")
+    parser.add_argument("--lazy", action="store_true", help="lazy roadmaps (edges checked on use)")
+    parser.add_argument("--max-dijkstra", type=int, default=200, help="cap of restart's calls")
+    parser.add_argument("--workers", type=int, default=None)
+    args = parser.parse_args()
+    if args.small:
+        args.vertices, args.neighbours = 200, 20
+    scene = load_scene("bin_picking")
+    robot = scene.robot
+    collision = CollisionChecker(robot, scene)
+    visibility = VisibilityChecker(robot, PinholeCamera.paper(), frame=scene.camera_frame)
+    rng = np.random.default_rng(args.seed)
+
+    roadmaps = {}
+    print(f"roadmaps: {args.vertices} vertices, {args.neighbours} neighbours, seed {args.seed}"
+          f"{', lazy' if args.lazy else ', eager'}")
+    for sampler in ("joints", "view"):
+        roadmaps[sampler] = Roadmap.build(
+            robot, scene, collision, n_vertices=args.vertices, k_neighbours=args.neighbours,
+            seed=args.seed, sampler=sampler, lazy=args.lazy, progress=False, workers=args.workers)
+        s = roadmaps[sampler].stats
+        print(f"  {sampler:<6}: build {s.time_total_s:6.2f} s (sampling {s.time_sampling_s:.2f} s, "
+              f"neighbours {s.time_neighbours_s:.2f} s, edges {s.time_edges_s:.2f} s), "
+              f"{s.edges_kept} edges")
+
+    targets = bin_floor_targets(scene, rng, args.queries)
+    for sampler, roadmap in roadmaps.items():
+        fraction = np.mean([seeing_mask(visibility, roadmap.vertices, t).mean() for t in targets])
+        print(f"  {sampler:<6}: {100 * fraction:.1f}% of the vertices see a random bin-floor target")
+
+    roadmap = roadmaps["view"]
+    queries = []
+    for target in targets:
+        pair = seeing_configurations(scene, collision, visibility, target, rng)
+        if pair is not None:
+            queries.append((pair[0], pair[1], target))
+    print(f"\n{len(queries)} queries (of {args.queries} targets, a target with no two "
+          "collision-free seeing configurations found is skipped), on the view roadmap:")
+    out = {name: ([], []) for name in ("paper", "restart", "lazy")}
+    for q_a, q_b, target in queries:
+        for name in ("paper", "restart"):
+            t = time.perf_counter()
+            result = Query(roadmap, q_a, q_b, target, visibility, replan=name,
+                           max_dijkstra_calls=args.max_dijkstra).run()
+            out[name][0].append(result)
+            out[name][1].append(time.perf_counter() - t)
+        t = time.perf_counter()
+        result = roadmap.plan(q_a, q_b, target, visibility)
+        out["lazy"][0].append(result)
+        out["lazy"][1].append(time.perf_counter() - t)
+    print(f"{'scheme':<8} {'success':>15} {'median ms':>10} {'max ms':>10} {'searches':>9} {'max':>8}")
+    for name, (results, times) in out.items():
+        print(_row(name, results, times))
+    lazy = out["lazy"][0]
+    failures = [r.reason for r in lazy if not r.success]
+    print(f"lazy: {sum(r.dynamic_vertices for r in lazy)} vertices added by dynamic sampling "
+          f"(roadmap now {len(roadmap.vertices)}); failures: {failures or 'none'}")
+
+
+if __name__ == "__main__":
+    main()
