@@ -5,11 +5,11 @@ When the seeing subgraph holds no path from start to goal (:mod:`~dvc_pin.planni
 goal, ``q = q_start + s (q_goal − q_start) + ε`` with ``s ~ U(0, 1)`` and
 ``ε ~ N(0, σ_r² I)``, ``σ_r = 2^(r − 2) · dynamic_spread`` in round ``r`` (:func:`spread`: the
 first rounds stay close, because an end whose target sits near the image border keeps
-it in view only under small motions; later rounds widen); and as many by IK on camera
-poses along the screw motion between the start's and the goal's camera poses, slightly
-turned (:func:`_camera_interpolation`). It keeps those within the joint limits that see
-the target (the endpoint test of :func:`~dvc_pin.planning.search.seeing_mask`) and are
-collision-free.
+it in view only under small motions; later rounds widen); and ``dynamic_samples`` more
+by IK on camera poses along the screw motion between the start's and the goal's camera
+poses, slightly turned (:func:`_camera_interpolation`). It keeps those within the joint
+limits that see the target (the endpoint test of
+:func:`~dvc_pin.planning.search.seeing_mask`) and are collision-free.
 Draws near ``s = 0`` and ``s = 1`` fill the neighbourhoods of the start's and goal's camera
 poses, the rest the gap between them. Each kept vertex is joined to its ``k_connect``
 nearest among the seeing roadmap vertices, the vertices added before it, the start and
