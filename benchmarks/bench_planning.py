@@ -17,7 +17,7 @@ The issue's figures are for 1000 vertices / 100 neighbours, eager. ``--small`` r
 (a quick look on a shared machine).
 
 Run: ``python benchmarks/bench_planning.py [--vertices 1000 --neighbours 100 --queries 50]
-[--small] [--lazy] [--workers N]``.
+[--small] [--lazy] [--workers N] [--verbose]``.
 """
 
 from __future__ import annotations
@@ -76,7 +76,8 @@ def main() -> None:
     parser.add_argument("--seed", type=int, default=7)
     parser.add_argument("--small", action="store_true", help="200 vertices / 20 neighbours")
     parser.add_argument("--lazy", action="store_true", help="lazy roadmaps (edges checked on use)")
-    parser.add_argument("--max-dijkstra", type=int, default=200, help="cap of restart's calls")
+    parser.add_argument("--max-dijkstra", type=int, default=100, help="cap of restart's calls")
+    parser.add_argument("--verbose", action="store_true", help="a line per query")
     parser.add_argument("--workers", type=int, default=None)
     args = parser.parse_args()
     if args.small:
@@ -112,8 +113,8 @@ def main() -> None:
             queries.append((pair[0], pair[1], target))
     print(f"\n{len(queries)} queries (of {args.queries} targets, a target with no two "
           "collision-free seeing configurations found is skipped), on the view roadmap:")
-    out = {name: ([], []) for name in ("paper", "restart", "lazy")}
-    for q_a, q_b, target in queries:
+    out: dict[str, tuple[list, list]] = {name: ([], []) for name in ("paper", "restart", "lazy")}
+    for i, (q_a, q_b, target) in enumerate(queries):
         for name in ("paper", "restart"):
             t = time.perf_counter()
             result = Query(roadmap, q_a, q_b, target, visibility, replan=name,
@@ -124,6 +125,10 @@ def main() -> None:
         result = roadmap.plan(q_a, q_b, target, visibility)
         out["lazy"][0].append(result)
         out["lazy"][1].append(time.perf_counter() - t)
+        if args.verbose:
+            print(f"  {i:>3}: " + "  ".join(
+                f"{name} {'ok' if res[-1].success else '--'} {1e3 * ts[-1]:7.1f} ms"
+                for name, (res, ts) in out.items()), flush=True)
     print(f"{'scheme':<8} {'success':>15} {'median ms':>10} {'max ms':>10} {'searches':>9} {'max':>8}")
     for name, (results, times) in out.items():
         print(_row(name, results, times))

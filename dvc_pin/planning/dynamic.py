@@ -6,8 +6,8 @@ goal, ``q = q_start + s (q_goal − q_start) + ε`` with ``s ~ U(0, 1)`` and
 ``ε ~ N(0, σ_r² I)``, ``σ_r = 2^(r − 2) · dynamic_spread`` in round ``r`` (:func:`spread`: the
 first rounds stay close, because an end whose target sits near the image border keeps
 it in view only under small motions; later rounds widen); and ``dynamic_samples`` more
-by IK on camera poses along the screw motion between the start's and the goal's camera
-poses, slightly turned (:func:`_camera_interpolation`). It keeps those within the joint
+by IK on cameras placed between the start's and the goal's, aimed at the target
+(:func:`_camera_interpolation`). It keeps those within the joint
 limits that see the target (the endpoint test of
 :func:`~dvc_pin.planning.search.seeing_mask`) and are collision-free.
 Draws near ``s = 0`` and ``s = 1`` fill the neighbourhoods of the start's and goal's camera
@@ -100,14 +100,15 @@ def grow(query: Query, rng: np.random.Generator, round_: int, deadline: float) -
 
 
 def _camera_interpolation(query: Query, rng: np.random.Generator, n: int, round_: int) -> np.ndarray:
-    """Up to ``n`` configurations by IK on camera poses between the start's and the goal's.
+    """Up to ``n`` configurations by IK on cameras between the start's and the goal's, aimed at the target.
 
-    The pose ``T(s) = T_a exp(s log(T_a⁻¹ T_b))`` (the screw motion from the start's camera
-    pose to the goal's), turned about the camera's origin by a small random rotation
-    (``σ_r / 2`` rad per axis), solved by IK from the joint
-    interpolation at ``s``; these keep the camera between two poses that see the target,
-    so they see it far more often than joint perturbations when start and goal lie on
-    different IK branches. A visibility checker without a ``frame`` gives none.
+    For ``s ~ U(0, 1)``: the camera's origin ``c(s) = (1 − s) c_a + s c_b + η`` (``η ~ N(0,
+    (σ_r / 4)² I)`` [m]), its optical axis aimed at the target, its roll that of the
+    rotation ``R_a exp(s log(R_aᵀ R_b))`` (the x axis of that rotation projected normal to
+    the optical axis), solved by IK from the joint interpolation at ``s``. A target on the
+    optical axis is as far inside the frustum as it can be, so such a vertex's edges keep
+    it in view over the longest motions; and interpolating the origin and the roll keeps
+    the vertices between the two ends. A visibility checker without a ``frame`` gives none.
     """
     import pinocchio as pin
 
@@ -119,15 +120,23 @@ def _camera_interpolation(query: Query, rng: np.random.Generator, n: int, round_
     if frame is None or n == 0:
         return np.empty((0, robot.nq))
     T_a, T_b = robot.fk(query.q_start, frame), robot.fk(query.q_goal, frame)
-    screw = pin.log6(T_a.inverse() * T_b).vector
-    turn_spread = 0.5 * spread(query.options.dynamic_spread, round_)
+    turn = pin.log3(T_a.rotation.T @ T_b.rotation)
+    sigma = 0.25 * spread(query.options.dynamic_spread, round_)
     found = []
     for _ in range(n):
         s = float(rng.uniform(0.0, 1.0))
-        turn = pin.exp3(rng.normal(0.0, turn_spread, size=3))
-        pose = T_a * pin.exp6(s * screw)
-        pose = pin.SE3(pose.rotation @ turn, pose.translation)
-        q_init = query.q_start + s * (query.q_goal - query.q_start)
+        c = (1 - s) * T_a.translation + s * T_b.translation + rng.normal(0.0, sigma, size=3)
+        z = query.target - c
+        if np.linalg.norm(z) < 1e-6:
+            continue
+        z = z / np.linalg.norm(z)
+        x = (T_a.rotation @ pin.exp3(s * turn))[:, 0]
+        x = x - (x @ z) * z
+        if np.linalg.norm(x) < 1e-6:
+            continue
+        x = x / np.linalg.norm(x)
+        pose = pin.SE3(np.column_stack([x, np.cross(z, x), z]), c)
+        q_init = np.clip(query.q_start + s * (query.q_goal - query.q_start), robot.lower, robot.upper)
         try:
             found.append(solve_ik(robot, frame, pose, q_init, seed=None, position_tolerance=1e-4,
                                   rotation_tolerance=1e-3, max_iterations=40).q)
