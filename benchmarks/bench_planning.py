@@ -6,12 +6,15 @@
 2. ``--queries`` queries (default 50) on the view roadmap, each between two random
    collision-free configurations that see a random bin-floor target (cameras placed by
    :func:`~dvc_pin.planning.view_sampler.sample_views` aimed at that point, not roadmap
-   vertices), planned side by side with ``replan="paper"``, ``"restart"`` (capped at
-   ``--max-dijkstra`` calls, a capped query counting as a failure) and the default
-   ``"lazy"``: success rate, median and slowest query time (start/goal connection
-   included), searches. Paper and restart run as read-only :class:`~dvc_pin.planning.Query`
-   objects; lazy runs through ``Roadmap.plan``, so the roadmap keeps the vertices dynamic
-   sampling adds, as it would in use.
+   vertices; ``--ends work`` (default): IK started near the scene's ``start``, the arm's
+   working posture facing the bin; ``--ends any``: IK from random configurations, every
+   branch including the arm folded over its head), planned side by side with
+   ``replan="paper"``, ``"restart"`` (capped at ``--max-dijkstra`` calls, a capped query
+   counting as a failure) and the default ``"lazy"``: success rate, median and slowest
+   query time (start/goal connection included), searches. Paper and restart run as
+   read-only :class:`~dvc_pin.planning.Query` objects; lazy runs through
+   ``Roadmap.plan``, so the roadmap keeps the vertices dynamic sampling adds, as it
+   would in use.
 
 The issue's figures are for 1000 vertices / 100 neighbours, eager. ``--small`` runs 200 / 20
 (a quick look on a shared machine).
@@ -37,6 +40,7 @@ from dvc_pin.visibility import VisibilityChecker
 
 FLOOR_BAND = (0.02, 0.15)  # [m] targets this high above the bin's inside bottom
 WALL_GAP = 0.10  # [m] targets this far from the walls
+WORK_SPREAD = 0.3  # [rad] IK starts of --ends work: the scene's start perturbed by this much
 
 
 def bin_floor_targets(scene, rng, n):
@@ -47,11 +51,14 @@ def bin_floor_targets(scene, rng, n):
     return np.hstack([xy, z])
 
 
-def seeing_configurations(scene, collision, visibility, target, rng, k=2, tries=60):
-    """``k`` collision-free configurations that see ``target`` (IK on cameras aimed at it)."""
+def seeing_configurations(scene, collision, visibility, target, rng, k=2, tries=60, inits=None):
+    """``k`` collision-free configurations that see ``target`` (IK on cameras aimed at it).
+
+    ``inits``: IK starts (None: random configurations, so any IK branch of the arm).
+    """
     found = []
     for _ in range(tries):
-        qs, _ = sample_views(scene.robot, scene, rng, 4, region=(target, target))
+        qs, _ = sample_views(scene.robot, scene, rng, 4, region=(target, target), inits=inits)
         for q in qs:
             if seeing_mask(visibility, q[None], target)[0] and collision.is_valid(q):
                 found.append(q)
@@ -78,6 +85,9 @@ def main() -> None:
     parser.add_argument("--lazy", action="store_true", help="lazy roadmaps (edges checked on use)")
     parser.add_argument("--max-dijkstra", type=int, default=100, help="cap of restart's calls")
     parser.add_argument("--verbose", action="store_true", help="a line per query")
+    parser.add_argument("--ends", choices=("work", "any"), default="work",
+                        help="start/goal IK from near the scene's start (work) or from random "
+                             "configurations (any: every IK branch, e.g. the arm over its head)")
     parser.add_argument("--workers", type=int, default=None)
     args = parser.parse_args()
     if args.small:
@@ -107,8 +117,12 @@ def main() -> None:
 
     roadmap = roadmaps["view"]
     queries = []
+    inits = None
+    if args.ends == "work":  # IK started near the scene's start: the arm facing the bin, elbow up
+        q0 = np.asarray(scene.configurations["start"], float)
+        inits = q0 + rng.normal(0.0, WORK_SPREAD, size=(64, robot.nq))
     for target in targets:
-        pair = seeing_configurations(scene, collision, visibility, target, rng)
+        pair = seeing_configurations(scene, collision, visibility, target, rng, inits=inits)
         if pair is not None:
             queries.append((pair[0], pair[1], target))
     print(f"\n{len(queries)} queries (of {args.queries} targets, a target with no two "

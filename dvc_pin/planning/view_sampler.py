@@ -125,7 +125,7 @@ def view_pose(camera: PinholeCamera, point: np.ndarray, rng: np.random.Generator
 def sample_views(
     robot: Robot, scene: Scene | None, rng: np.random.Generator, n: int, *,
     camera: PinholeCamera | None = None, frame: str | None = None,
-    region: tuple[Any, Any] | None = None,
+    region: tuple[Any, Any] | None = None, inits: np.ndarray | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """``n`` view draws: the configurations IK found and the point each one looks at.
 
@@ -137,6 +137,8 @@ def sample_views(
         camera: the camera (default the paper's); its ``near``/``far`` set the depth range.
         frame: the camera frame (default the scene's ``camera_frame``).
         region: ``(lower, upper)`` of the points (default :func:`region_of_interest`).
+        inits: ``(m, nq)`` IK starts to draw from (default: random configurations and
+            earlier views' solutions, see step 4); e.g. configurations of one IK branch.
 
     Returns:
         ``(qs (m, nq), points (m, 3))`` with ``m <= n`` (a pose IK cannot reach is dropped).
@@ -153,7 +155,9 @@ def sample_views(
     for _ in range(int(n)):
         point = rng.uniform(lower, upper)
         pose = view_pose(camera, point, rng, depth)
-        if not qs or rng.uniform() < RANDOM_INIT:
+        if inits is not None:
+            q_init = np.clip(inits[int(rng.integers(len(inits)))], robot.lower, robot.upper)
+        elif not qs or rng.uniform() < RANDOM_INIT:
             q_init = rng.uniform(robot.lower, robot.upper)
         else:
             q_init = qs[int(rng.integers(len(qs)))]
