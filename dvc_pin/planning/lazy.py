@@ -19,10 +19,14 @@ One query, as :func:`lazy_search` runs it:
 5. *Shortcut* (option): :mod:`~dvc_pin.planning.shortcut` straightens the path.
 
 Completeness over the roadmap: an edge is rejected only when a checker refused it, so
-the search fails (without dynamic sampling) only if no path of the roadmap's seeing
-subgraph has every edge certified, which is the condition under which ``"restart"``
-fails. The budgets ``max_time`` [s] and ``max_expansions`` (A* expansions over all
-searches) end a query that cannot succeed, with a ``reason`` naming the budget.
+the search fails (without dynamic sampling) only if no path of the seeing subgraph has
+every edge certified. It solves every query ``"restart"`` solves: the start and goal are
+joined to their ``k_connect`` nearest *seeing* vertices, and every seeing vertex among
+restart's ``k_connect`` nearest vertices is among those; the roadmap edges are the same;
+so every path restart can return (all its vertices see the target) is a path of the
+graph searched here, with the same verdicts on its edges. The budgets ``max_time`` [s]
+and ``max_expansions`` (A* expansions over all searches) end a query that cannot
+succeed, with a ``reason`` naming the budget.
 """
 
 from __future__ import annotations
@@ -132,6 +136,10 @@ def lazy_search(query: Query, t0: float) -> PlanResult:
     mask = cache.mask(key, lambda start: seeing_mask(query.visibility_checker, V[start:], target), n)
     h = np.linalg.norm(V - query.q_goal, axis=1)
     query.timings["prune"] = time.perf_counter() - t
+    for name, q in (("start", query.q_start), ("goal", query.q_goal)):
+        if not seeing_mask(query.visibility_checker, q[None], target)[0]:
+            return query._fail(t0, f"the target is within the checker's tolerance of the image border "
+                                   f"at the {name} configuration: no edge from it can be certified")
     t = time.perf_counter()
     _connect(query, np.flatnonzero(mask))
     query.timings["connect"] = time.perf_counter() - t

@@ -163,8 +163,13 @@ class Query:
         collision: this query's collision verdicts by :func:`edge_key`.
         visibility: this query's visibility verdicts by :func:`edge_key`.
         rejected: the edges hidden from the search (failed visibility or collision).
-        timings: wall times [s] (``connect``, ``dijkstra``, ``visibility``,
-            ``collision``, and ``total`` once run).
+        timings: wall times [s] (``connect``, ``dijkstra`` (the searches, A* included),
+            ``visibility``, ``collision``, and ``total`` once run; ``replan="lazy"`` adds
+            ``prune`` and, when used, ``dynamic`` and ``shortcut``).
+        options: the :class:`~dvc_pin.planning.lazy.LazyOptions` (``replan="lazy"``).
+        cache_hits: visibility verdicts read from the roadmap's cache (lazy).
+        n_base, extra_vertices: the roadmap's vertex count when the query began, and the
+            vertices dynamic sampling added (ids from ``n_base`` on).
         result: the :class:`~dvc_pin.planning.PlanResult` once run, else None.
     """
 
