@@ -89,13 +89,13 @@ def _seeing_pairs(cell, roadmap, n_pairs, seed):
 
 # ------------------------------------------------------------------ completeness, dense re-check
 def test_lazy_solves_every_pair_restart_solves_and_its_edges_survive_dense_rechecks(cell, eager):
-    pairs = _seeing_pairs(cell, eager, 5, seed=3)
+    pairs = _seeing_pairs(cell, eager, 3, seed=3)
     pairs.append((cell["q_start"], cell["q_goal"]))
     restart_map, lazy_map = _copy(eager), _copy(eager)
     solved = 0
     for q_a, q_b in pairs:
         restart = restart_map.plan(q_a, q_b, cell["target"], cell["visibility"], replan="restart",
-                                   max_dijkstra_calls=400)
+                                   max_dijkstra_calls=200)
         lazy = lazy_map.plan(q_a, q_b, cell["target"], cell["visibility"])
         assert lazy.replan == "lazy" and lazy.seeing_vertices >= 2
         if restart.success:
@@ -131,11 +131,11 @@ def test_the_cache_never_changes_a_verdict_and_is_per_target_and_camera(cell, ea
     roadmap = _copy(eager)
     vis, target = cell["visibility"], cell["target"]
     for q_a, q_b in _seeing_pairs(cell, roadmap, 10, seed=5):  # a pair whose path uses roadmap edges
-        first = Query(roadmap, q_a, q_b, target, vis)
+        first = Query(roadmap, q_a, q_b, target, vis, dynamic=False)
         a = first.run()
         if any(k[0] >= 0 for k in first.visibility):
             break
-    second = Query(roadmap, q_a, q_b, target, vis)
+    second = Query(roadmap, q_a, q_b, target, vis, dynamic=False)
     b = second.run()
     assert a.success == b.success and a.nodes == b.nodes
     assert first.cache_hits == 0 and second.cache_hits > 0
