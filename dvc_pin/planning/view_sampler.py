@@ -55,7 +55,7 @@ MAX_JOINT_DRAWS = 100  # joint draws per draw asked, at most, to match the views
 DEPTH_RANGE = (0.5, 1.5)  # [m] camera-to-point distances when the camera has no near/far
 IMAGE_FRACTION = 0.8  # the pixel is drawn in the image shrunk to this fraction of its size
 MAX_TILT = np.deg2rad(50.0)  # [rad] largest angle of the viewing direction from straight down
-RANDOM_INIT = 0.25  # IK starts from a random configuration this often, else from an earlier view's
+RANDOM_INIT = 0.1  # IK starts from a random configuration this often, else from an earlier view's
 IK_TOLERANCES = (1e-4, 1e-3)  # [m], [rad]: a view need not be exact, its vertex is what it is
 IK_ITERATIONS = 40
 
