@@ -101,3 +101,12 @@ class GeometryError(DvcPinError, ValueError):
     A negative or zero size, a scaled or mirrored rotation, NaN vertices, a flat mesh used
     as a solid, no geometry at all.
     """
+
+
+class ModelMismatchError(DvcPinError, RuntimeError):
+    """A checker rebuilt elsewhere would not check the caller's model.
+
+    Raised where a pickled checker is unpickled (a pool worker, a copy) when the
+    fingerprint of the checker rebuilt from the pickle differs from the one shipped with
+    it: the robot, the obstacles or the settings it would check are not the caller's.
+    """

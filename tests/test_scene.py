@@ -14,6 +14,7 @@ from _geometry import configurations_in_volume
 from dvc_pin import CollisionChecker, known_scenes, load_scene
 from dvc_pin.camera import PinholeCamera
 from dvc_pin.errors import SceneError
+from dvc_pin.scene import Scene
 
 DATA = Path(__file__).parent / "data"
 
@@ -278,10 +279,21 @@ def test_bin_moves_can_lose_the_pick_point(bin_scene):
     assert any(outcomes) and not all(outcomes), outcomes
 
 
-def test_scene_pickles_by_reloading(bin_scene):
-    again = pickle.loads(pickle.dumps(bin_scene))
-    assert again.checksum == bin_scene.checksum
-    assert [o.name for o in again.obstacles] == [o.name for o in bin_scene.obstacles]
+def test_scene_pickles_exactly_without_rereading_its_files(tmp_path):
+    (tmp_path / "part.stl").write_bytes((DATA / "part.stl").read_bytes())
+    text = (DATA / "every_kind.yaml").read_text()
+    (tmp_path / "cell.yaml").write_text(text)
+    scene = load_scene(tmp_path / "cell.yaml")
+    blob = pickle.dumps(scene)
+    (tmp_path / "cell.yaml").write_text(text.replace("name: crate", "name: crate2"))
+    (tmp_path / "part.stl").unlink()  # the pickle does not need the files
+    again = pickle.loads(blob)
+    assert again.fingerprint() == scene.fingerprint() and len(scene.fingerprint()) == 64
+    assert [o.name for o in again.obstacles] == [o.name for o in scene.obstacles]
+    assert [o.digest() for o in again.obstacles] == [o.digest() for o in scene.obstacles]
+    # a scene built in code pickles too
+    in_code = Scene("in_code", None, scene.robot, scene.obstacles[:2])
+    assert pickle.loads(pickle.dumps(in_code)).fingerprint() == in_code.fingerprint()
 
 
 def test_ur5_boxes_scene():

@@ -59,6 +59,9 @@ with ``"independent"``. All three are sound.
 
 from __future__ import annotations
 
+import dataclasses
+import hashlib
+import json
 import threading
 from pathlib import Path
 from typing import Any
@@ -76,8 +79,10 @@ from dvc_pin.collision.pair_travel import PairTravel
 from dvc_pin.collision.pairs import RobotGeometries, collision_pairs, srdf_disabled_pairs
 from dvc_pin.collision.provider import CollisionProvider
 from dvc_pin.collision.results import CollisionResult, CollisionWitness
-from dvc_pin.errors import BadParameterError
+from dvc_pin.errors import BadParameterError, ModelMismatchError
 from dvc_pin.kinematics import Robot
+from dvc_pin.scene.model import Scene
+from dvc_pin.shapes import geometry_objects_digest
 
 __all__ = ["CollisionChecker"]
 
@@ -321,12 +326,9 @@ class CollisionChecker:
         d, _ = self.provider().evaluate(q, self._all_channels)
         return d
 
-    def __reduce__(self):
-        """Pickle as the inputs (for process pools); the copy rebuilds its geometry."""
-        # A checker on its scene's robot pickles as the scene's path (the scene reloads
-        # its robot): far smaller than a pickled Robot with its meshes.
-        on_scene_robot = self.scene is not None and self.robot is self.scene.robot
-        options = dict(
+    def _options(self) -> dict[str, Any]:
+        """The constructor's keyword arguments that rebuild this checker (with its robot and scene)."""
+        return dict(
             self_collision=self.self_collision,
             srdf=self.srdf,
             padding=self.padding,
@@ -336,7 +338,42 @@ class CollisionChecker:
             convex_hulls=self.convex_hulls,
             try_tight=self.try_tight,
         )
-        return (_rebuild_checker, (None if on_scene_robot else self.robot, self.scene, options))
+
+    def fingerprint(self) -> str:
+        """sha256 (hex) of everything the checker's verdicts depend on.
+
+        The robot's :meth:`~dvc_pin.kinematics.Robot.fingerprint` (joints, limits, frames,
+        collision geometry, SRDF), every geometry the checker actually checks (the robot's
+        hulls and each obstacle: name, placement and shape, :mod:`dvc_pin.shapes`' digests),
+        the checked pairs, and the settings. Two checkers with equal fingerprints give the
+        same verdicts; a copy unpickled in a pool worker must have its original's.
+        """
+        h = hashlib.sha256(b"dvc_pin.collision/1")
+        h.update(self.robot.fingerprint().encode())
+        geometry_objects_digest(h, self.geometry_model.geometryObjects)
+        h.update(json.dumps([list(p) for p in self.pair_names]).encode())
+        h.update(json.dumps({k: v if isinstance(v, (bool, int, float)) or v is None else str(v)
+                             for k, v in self._options().items()}, sort_keys=True).encode())
+        return h.hexdigest()
+
+    def __reduce__(self):
+        """Pickle compactly and exactly: the robot, the obstacles as shape specs, the settings.
+
+        The robot travels as its compact pickle (:class:`~dvc_pin.kinematics.Robot`: model,
+        collision meshes as arrays; its visual geometry, which no verdict needs, is left
+        out), with every edit made in code (added geometry, a moved base); the scene as its
+        values and obstacles (:mod:`dvc_pin.scene.model`), nothing re-read from its file.
+        A UR5 checker with self-collision pickles to about 0.2 MB. The copy is rebuilt
+        from these and must have this checker's :meth:`fingerprint`, shipped with it, or
+        unpickling raises :class:`~dvc_pin.errors.ModelMismatchError` (e.g. the robot
+        was edited after this checker was built, or its SRDF file changed).
+        """
+        robot = _without_visuals(self.robot)
+        scene = self.scene
+        if isinstance(scene, Scene):
+            scene = dataclasses.replace(
+                scene, robot=robot if scene.robot is self.robot else _without_visuals(scene.robot))
+        return (_rebuild_checker, (robot, scene, self._options(), self.fingerprint()))
 
     def __repr__(self) -> str:
         return (
@@ -345,5 +382,22 @@ class CollisionChecker:
         )
 
 
-def _rebuild_checker(robot, scene, options):
-    return CollisionChecker(scene.robot if robot is None else robot, scene, **options)
+def _without_visuals(robot: Robot) -> Robot:
+    """The robot with no visual geometry (sharing its model and collision geometry), to pickle."""
+    return Robot(robot.name, robot.model, robot.collision_model, pin.GeometryModel(),
+                 urdf_path=robot.urdf_path, srdf_path=robot.srdf_path, package_dirs=robot.package_dirs)
+
+
+def _rebuild_checker(robot: Robot, scene: Any, options: dict[str, Any], fingerprint: str) -> CollisionChecker:
+    """Unpickle a checker; refuse one that would not check the model it was pickled from."""
+    checker = CollisionChecker(robot, scene, **options)
+    mine = checker.fingerprint()
+    if mine != fingerprint:
+        raise ModelMismatchError(
+            f"the collision checker rebuilt from its pickle ({robot.name!r}, "
+            f"{checker.geometry_model.ngeoms - checker.n_robot_geometries} obstacles, "
+            f"{checker.n_channels} pairs) has fingerprint {mine[:12]}, not the original's "
+            f"{fingerprint[:12]}: it would check another model (the robot was edited after the "
+            "checker was built, or an SRDF file it reads changed); build the checker again"
+        )
+    return checker

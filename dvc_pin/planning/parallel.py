@@ -9,10 +9,19 @@ Where the tasks run:
 
 - :class:`SerialExecutor`: in the calling process, with the caller's checker;
 - the default process pool (``workers > 1``) or any caller's
-  ``concurrent.futures.Executor`` (a process pool, a thread pool, a dask client's
-  ``get_executor()``): the checker is pickled once, its bytes shipped with every chunk
-  (a :class:`~dvc_pin.collision.CollisionChecker` pickles as its scene's path and
-  options, a few hundred bytes) and unpickled once per worker process and thread.
+  ``concurrent.futures.Executor`` (a process pool under any start method, a thread pool,
+  a dask client's ``get_executor()``): the checker is pickled once, its bytes shipped
+  with every chunk and unpickled once per worker process and thread.
+
+Workers check exactly the caller's model. A :class:`~dvc_pin.collision.CollisionChecker`
+pickles as its robot (compactly: the model and the collision meshes as arrays, with every
+edit made in code, e.g. a camera body added or a moved base), its scene's obstacles as
+shape specs and its settings — nothing is re-read from a scene or mesh file, which may
+have changed since it was loaded — together with its
+:meth:`~dvc_pin.collision.CollisionChecker.fingerprint`. The unpickled copy recomputes
+its fingerprint and raises :class:`~dvc_pin.errors.ModelMismatchError` if it differs, so
+a chunk is never certified on another model. A UR5 checker with self-collision is about
+0.2 MB (Pinocchio's own serialisation of its meshes' bounding-volume trees was 186 MB).
 
 The one piece of module state is that worker-side cache (:data:`_WORKER_CHECKERS`):
 for each worker thread, the last checker it unpickled, under the hash of its bytes. A

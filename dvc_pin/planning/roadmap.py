@@ -124,7 +124,7 @@ class Roadmap:
     ):
         if checksum is None:
             checksum = storage.checksum(
-                storage.robot_fingerprint(robot), storage.scene_checksum(scene), params
+                storage.robot_fingerprint(robot), storage.scene_fingerprint(scene), params
             )
         self.robot = robot
         self.scene = scene
@@ -266,16 +266,9 @@ class Roadmap:
         """
         with self._locks.graph.reading():
             arrays = graph_to_arrays(self.vertices, self.graph)
-        meta = {
-            "format": storage.FORMAT,
-            "checksum": self.checksum,
-            "robot": self.robot.name,
-            "robot_fingerprint": storage.robot_fingerprint(self.robot),
-            "scene": self.scene.name if self.scene is not None else "",
-            "scene_checksum": storage.scene_checksum(self.scene),
-            "params": self.params,
-            "stats": asdict(self.stats),
-        }
+        meta = {"format": storage.FORMAT, "checksum": self.checksum,
+                **storage.model_meta(self.robot, self.scene, self.collision_checker),
+                "params": self.params, "stats": asdict(self.stats)}
         return storage.write_roadmap_file(Path(path), arrays, meta)
 
     @classmethod
@@ -285,8 +278,20 @@ class Roadmap:
         robot: Robot,
         scene: Scene | None,
         collision_checker: CollisionChecking | None = None,
+        *,
+        verify: bool | int | float | str | None = None,
+        verify_seed: int = 0,
     ) -> Roadmap:
         """Read a roadmap written by :meth:`save`, for this robot and scene only.
+
+        The file's fingerprints of the model its edges were certified on (robot, scene,
+        collision checker: :mod:`~dvc_pin.planning.storage`) must be those of ``robot``,
+        ``scene`` and the checker: content, not file names, so an in-code edit, a moved
+        base, an added obstacle or a changed mesh file is refused, naming what differs.
+
+        The file's sha256 detects corruption (truncation, flipped bits), not tampering:
+        whoever can write the file can write a matching hash. ``verify`` re-certifies
+        stored edges with the collision checker, which a tampered file cannot pass.
 
         Args:
             path: the file.
@@ -294,22 +299,29 @@ class Roadmap:
             scene: the scene it must have been built for.
             collision_checker: the checker for start/goal connections and lazy edges;
                 default ``CollisionChecker(robot, scene)`` with the settings it was built
-                with. Its settings must match those stored.
+                with. Its settings (and fingerprint) must match those stored.
+            verify: None or False (default): no edge is re-checked; True or ``"all"``:
+                every certified edge is certified again; an int ``n``: a sample of ``n``
+                of them; a float in (0, 1]: that fraction (rounded up).
+            verify_seed: seed of the sample ``verify`` draws.
 
         Raises:
-            RoadmapFileError: missing, truncated or corrupt file; or built for another
-                robot, scene, or collision-checker setting.
+            RoadmapFileError: missing, truncated or corrupt file, a file of the older format
+                2 (rebuild it); built for another robot, scene, or collision checker; or a
+                re-certified edge that is not collision-free.
+            BadParameterError: a ``verify`` of another kind.
         """
         path = Path(path)
         arrays, meta = storage.read_roadmap_file(path)
         storage.check_built_for(meta, path, robot, scene)
         params = meta["params"]
-        collision_checker = storage.checker_for_file(path, params, robot, scene, collision_checker)
+        collision_checker = storage.checker_for_file(path, meta, robot, scene, collision_checker)
         expected = storage.checksum(
-            storage.robot_fingerprint(robot), storage.scene_checksum(scene), params
+            storage.robot_fingerprint(robot), storage.scene_fingerprint(scene), params
         )
         if expected != meta["checksum"]:
             raise RoadmapFileError(f"roadmap file {str(path)!r} has an inconsistent checksum")
+        storage.verify_edges(path, arrays, collision_checker, verify, verify_seed)
         graph = graph_from_arrays(arrays)
         stats = BuildStats(**meta["stats"])
         return cls(robot, scene, collision_checker, arrays["vertices"], graph, stats, params,

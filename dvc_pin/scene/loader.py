@@ -56,7 +56,6 @@ Conventions:
 
 from __future__ import annotations
 
-import hashlib
 from pathlib import Path
 
 import numpy as np
@@ -114,9 +113,6 @@ def load_scene(name_or_path: str | Path) -> Scene:
         configurations = _read_configurations(reader, top["configurations"][1], robot)
     obstacles = _read_obstacles(reader, top["obstacles"][1], path.parent) if "obstacles" in top else []
 
-    digest = hashlib.sha256(text.encode())
-    if robot.urdf_path is not None and Path(robot.urdf_path).is_file():
-        digest.update(Path(robot.urdf_path).read_bytes())
     return Scene(
         name=name,
         path=path,
@@ -128,7 +124,6 @@ def load_scene(name_or_path: str | Path) -> Scene:
         sampling_volume=volume,
         configurations=configurations,
         base_placement=base,
-        checksum=digest.hexdigest(),
     )
 
 

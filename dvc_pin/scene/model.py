@@ -1,11 +1,18 @@
 """What a scene is: its obstacles, the volume the tool is sampled in, and the scene itself.
 
 These are plain frozen values; :func:`dvc_pin.scene.load_scene` builds them from a
-file (the format is documented in :mod:`dvc_pin.scene.loader`).
+file (the format is documented in :mod:`dvc_pin.scene.loader`), or build them in code.
+
+They pickle compactly and exactly, whether loaded or built in code: an obstacle as its
+shape's spec (:func:`dvc_pin.shapes.shape_spec`: a mesh as its vertex and triangle
+arrays, a convex hull as its points), a scene as its values and its robot's compact
+pickle. Nothing is re-read from a file, so an unpickled scene is the scene that was
+pickled, with the same :meth:`Scene.fingerprint`, even if its files changed meanwhile.
 """
 
 from __future__ import annotations
 
+import hashlib
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -15,6 +22,7 @@ import pinocchio as pin
 
 from dvc_pin.errors import SceneError
 from dvc_pin.kinematics import Robot
+from dvc_pin.shapes import placement_digest, shape_digest, shape_from_spec, shape_spec
 
 __all__ = ["DEFAULT_COLOR", "KINDS", "Obstacle", "SamplingVolume", "Scene"]
 
@@ -47,6 +55,32 @@ class Obstacle:
     def __post_init__(self) -> None:
         if self.kind not in KINDS:
             raise SceneError(f"obstacle {self.name!r}: kind {self.kind!r} is not one of {KINDS}")
+
+    def digest(self) -> str:
+        """sha256 (hex) of the obstacle's name, placement and shape as loaded.
+
+        The shape's every number a distance depends on (:func:`dvc_pin.shapes.shape_digest`:
+        a mesh's vertices and triangles, so a changed mesh file changes it once reloaded);
+        not its colour, nor the name of the file it came from.
+        """
+        h = hashlib.sha256(b"dvc_pin.obstacle/1")
+        h.update(self.name.encode())
+        h.update(placement_digest(self.placement))
+        h.update(shape_digest(self.geometry))
+        return h.hexdigest()
+
+    def __reduce__(self) -> tuple[Any, tuple[Any, ...]]:
+        """Pickle as plain data: the shape as its spec (a mesh as arrays, not a BVH tree)."""
+        return (
+            _rebuild_obstacle,
+            (self.name, self.kind, self.size, np.array(self.placement.homogeneous),
+             shape_spec(self.geometry), self.color),
+        )
+
+
+def _rebuild_obstacle(name: str, kind: str, size: dict[str, Any], homogeneous: np.ndarray,
+                      spec: dict[str, Any], color: tuple[float, float, float, float]) -> Obstacle:
+    return Obstacle(name, kind, size, pin.SE3(homogeneous), shape_from_spec(spec), color)
 
 
 @dataclass(frozen=True)
@@ -92,7 +126,10 @@ class Scene:
         sampling_volume: a :class:`SamplingVolume`, or None.
         configurations: name -> joint configuration (nq,).
         base_placement: ``T_world_base``.
-        checksum: sha256 of the file's content and the robot's URDF.
+
+    :meth:`fingerprint` (also :attr:`checksum`) says whether two scenes give the same
+    collision verdicts; it is computed from the content, so a scene built in code has
+    one too.
     """
 
     name: str
@@ -105,7 +142,29 @@ class Scene:
     sampling_volume: SamplingVolume | None = None
     configurations: dict[str, np.ndarray] = field(default_factory=dict)
     base_placement: pin.SE3 = field(default_factory=pin.SE3.Identity)
-    checksum: str = ""
+
+    def fingerprint(self) -> str:
+        """sha256 (hex) of everything about the scene that a collision verdict depends on.
+
+        The robot as it is now (:meth:`~dvc_pin.kinematics.Robot.fingerprint`: its
+        collision geometry as loaded or edited in code, its joints and frames, so a moved
+        base counts), the base placement, and every obstacle's name, placement and shape
+        (:meth:`Obstacle.digest`: mesh vertices as loaded, so a changed mesh file counts
+        once the scene is reloaded), in order. Targets, named configurations, the
+        sampling volume, colours and file names do not count: a roadmap's edges stay
+        certified whatever they are.
+        """
+        h = hashlib.sha256(b"dvc_pin.scene/1")
+        h.update(self.robot.fingerprint().encode())
+        h.update(placement_digest(self.base_placement))
+        for obstacle in self.obstacles:
+            h.update(bytes.fromhex(obstacle.digest()))
+        return h.hexdigest()
+
+    @property
+    def checksum(self) -> str:
+        """The scene's :meth:`fingerprint` (never empty, built in code or loaded)."""
+        return self.fingerprint()
 
     def pick_pose(self, target: Any) -> pin.SE3:
         """The pick command for ``target``: the tool frame on the point, pointing straight down.
@@ -130,14 +189,6 @@ class Scene:
             f"scene {self.name!r} has no obstacle {name!r}; it has "
             f"{', '.join(o.name for o in self.obstacles) or 'none'}"
         )
-
-    def __reduce__(self) -> tuple[Any, tuple[str]]:
-        # coal geometries do not pickle; a file-backed scene reloads
-        if self.path is None:
-            raise SceneError(f"scene {self.name!r} was built in code and cannot be pickled")
-        from dvc_pin.scene.loader import load_scene
-
-        return (load_scene, (str(self.path),))
 
     def __repr__(self) -> str:
         return (

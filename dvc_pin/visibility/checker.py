@@ -22,6 +22,8 @@ and an evaluation cap ends the check as inconclusive, never as visible.
 
 from __future__ import annotations
 
+import dataclasses
+import hashlib
 import threading
 
 import numpy as np
@@ -31,7 +33,7 @@ from dvc_pin._checks import as_array, as_bool, as_count, as_number
 from dvc_pin.camera import PinholeCamera
 from dvc_pin.certifier import Outcome, certify
 from dvc_pin.certifier.reasons import IN_VIEW, visibility_reason
-from dvc_pin.errors import BadParameterError, BadTargetError, ConfigurationError
+from dvc_pin.errors import BadParameterError, BadTargetError, ConfigurationError, ModelMismatchError
 from dvc_pin.kinematics.chain import camera_chain
 from dvc_pin.kinematics.robot import Robot
 from dvc_pin.travel.target import BOUNDS
@@ -115,14 +117,45 @@ class VisibilityChecker:
             data = self._local.data = self.robot.model.createData()
         return data
 
+    def fingerprint(self) -> str:
+        """sha256 (hex) of everything the checker's verdicts depend on.
+
+        The robot's :meth:`~dvc_pin.kinematics.Robot.fingerprint`, the camera chain the
+        checker holds (the supporting joints' constants, the frame's placement), the
+        camera's parameters, the frame and the settings. A pickled copy must have its
+        original's (checked on unpickling).
+        """
+        chain = self.chain
+        h = hashlib.sha256(b"dvc_pin.visibility/1")
+        h.update(self.robot.fingerprint().encode())
+        h.update(f"{chain.frame}|{chain.frame_id}|{chain.joint_ids}".encode())
+        arrays = [chain.hops, chain.reach, chain.origins, chain.axes, chain.tip_rotation,
+                  chain.tip_translation]
+        arrays += [a for link in chain.links for a in (link.rotation, link.translation, link.axis)]
+        for a in arrays:
+            h.update(np.ascontiguousarray(a, dtype="<f8").tobytes())
+        h.update(repr(dataclasses.astuple(self.camera)).encode())
+        h.update(repr((self.frame, self.bound, self.tolerance, self.max_evaluations,
+                       self.derivative_test)).encode())
+        return h.hexdigest()
+
     def __getstate__(self):
         state = self.__dict__.copy()
         del state["_local"]
+        state["_fingerprint"] = self.fingerprint()
         return state
 
     def __setstate__(self, state):
+        state = dict(state)
+        shipped = state.pop("_fingerprint", None)
         self.__dict__.update(state)
         self._local = threading.local()
+        if shipped is not None and self.fingerprint() != shipped:
+            raise ModelMismatchError(
+                f"the visibility checker unpickled for {self.robot.name!r} (frame {self.frame!r}) "
+                "has another fingerprint than the one it was pickled with: it would check "
+                "another model (an SRDF file it reads changed); build the checker again"
+            )
 
     def __repr__(self) -> str:
         return (
