@@ -25,10 +25,10 @@ def with_camera_body(robot):
     return robot
 
 
-def plate(z: float = 0.25) -> Obstacle:
-    """An 80 x 80 x 2 cm plate at height ``z`` [m] in front of the UR5."""
-    return Obstacle("plate", "box", {"size": (0.8, 0.8, 0.02)},
-                    pin.SE3(np.eye(3), np.array([0.35, 0.0, z])), coal.Box(0.8, 0.8, 0.02))
+def plate(z: float = 0.2) -> Obstacle:
+    """A 40 x 80 x 2 cm plate at height ``z`` [m] in front of the UR5 (x from 0.3 to 0.7 m)."""
+    return Obstacle("plate", "box", {"size": (0.4, 0.8, 0.02)},
+                    pin.SE3(np.eye(3), np.array([0.5, 0.0, z])), coal.Box(0.4, 0.8, 0.02))
 
 
 def post() -> Obstacle:

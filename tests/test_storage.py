@@ -72,7 +72,7 @@ def test_a_roadmap_for_an_empty_scene_is_refused_in_a_scene_with_a_plate(tmp_pat
 def test_an_obstacle_moved_or_removed_is_named(tmp_path):
     scene = edited_cell(camera_body=False)
     path = _build(scene, lazy=True).save(tmp_path / "r.npz")
-    lowered = dataclasses.replace(scene, obstacles=(plate(z=0.2), post()))
+    lowered = dataclasses.replace(scene, obstacles=(plate(z=0.15), post()))
     with pytest.raises(RoadmapFileError, match=r"changed \(shape or placement\) 'plate'"):
         Roadmap.load(path, lowered.robot, lowered)
     fewer = dataclasses.replace(scene, obstacles=(post(),))
