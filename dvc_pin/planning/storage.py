@@ -240,7 +240,8 @@ def read_roadmap_file(path: Path) -> tuple[dict[str, np.ndarray], dict[str, Any]
 
 def _differing_obstacles(stored: list[list[str]], now: list[list[str]]) -> str:
     """``"added 'plate'; removed 'crate'; changed 'bin/floor'"`` between two obstacle lists."""
-    before, after = dict(map(tuple, stored)), dict(map(tuple, now))
+    before: dict[str, str] = {name: digest for name, digest in stored}
+    after: dict[str, str] = {name: digest for name, digest in now}
     words = []
     for label, names in (
         ("added", [n for n in after if n not in before]),
@@ -274,16 +275,16 @@ def check_built_for(meta: dict[str, Any], path: Path, robot: Robot, scene: Scene
             f"{robot.name!r}: {'; '.join(what) or 'its model'} differ(s); rebuild it for this robot"
         )
     if meta["scene_fingerprint"] != scene_fingerprint(scene):
-        stored_parts, parts = meta.get("scene_parts", {}), _scene_parts(scene)
+        stored_parts, now = meta.get("scene_parts", {}), _scene_parts(scene)
         name = scene.name if scene is not None else None
         built = f"in scene {meta['scene']!r}" if meta["scene_fingerprint"] else "without a scene"
         loaded = f"into scene {name!r}" if scene is not None else "without one"
         what = [f"it was built {built} and is loaded {loaded}"]
         if scene is not None and meta["scene_fingerprint"]:
             what = []
-            if stored_parts.get("base_placement") != parts["base_placement"]:
+            if stored_parts.get("base_placement") != now["base_placement"]:
                 what.append("the base placement differs")
-            obstacles = _differing_obstacles(stored_parts.get("obstacles", []), parts["obstacles"])
+            obstacles = _differing_obstacles(stored_parts.get("obstacles", []), now["obstacles"])
             if obstacles:
                 what.append(f"obstacles {obstacles}")
         detail = "; ".join(what) or "its content differs"
