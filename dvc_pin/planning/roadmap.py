@@ -3,11 +3,9 @@
 This is the planner of the paper's §IV: a PRM whose edges are certified collision-free by
 dynamic collision checking, searched with Dijkstra's algorithm; each edge of the path
 found is checked with dynamic visibility checking for the target, a failing edge gets an
-infinite weight (it is hidden) and Dijkstra runs again *from that edge's first vertex*,
-the new path appended to the part already certified (``replan="paper"``). Because that
-scheme is greedy it can dead-end (the vertex it restarts from may have no other way on);
-``replan="restart"`` searches again from the start each time, which is complete over the
-roadmap: it fails only if no path of the roadmap keeps the target in view.
+infinite weight and Dijkstra runs again from that edge's first vertex (``replan="paper"``,
+greedy: it can dead-end); ``replan="restart"`` searches again from the start, and the
+default ``replan="lazy"`` runs A* on the vertices that see the target: both complete.
 
 Vertices come from a sampler (:mod:`dvc_pin.planning.samplers`): by default uniform in
 the joint box, kept where the tool frame lands in the scene's sampling volume and the
@@ -125,7 +123,7 @@ class Roadmap:
     ):
         if checksum is None:
             checksum = storage.checksum(
-                storage.robot_fingerprint(robot), storage.scene_checksum(scene), params
+                storage.robot_fingerprint(robot), storage.scene_fingerprint(scene), params
             )
         self.robot = robot
         self.scene = scene
@@ -268,16 +266,9 @@ class Roadmap:
         """
         with self._locks.graph.reading():
             arrays = graph_to_arrays(self.vertices, self.graph)
-        meta = {
-            "format": storage.FORMAT,
-            "checksum": self.checksum,
-            "robot": self.robot.name,
-            "robot_fingerprint": storage.robot_fingerprint(self.robot),
-            "scene": self.scene.name if self.scene is not None else "",
-            "scene_checksum": storage.scene_checksum(self.scene),
-            "params": self.params,
-            "stats": asdict(self.stats),
-        }
+        meta = {"format": storage.FORMAT, "checksum": self.checksum,
+                **storage.model_meta(self.robot, self.scene, self.collision_checker),
+                "params": self.params, "stats": asdict(self.stats)}
         return storage.write_roadmap_file(Path(path), arrays, meta)
 
     @classmethod
@@ -287,8 +278,20 @@ class Roadmap:
         robot: Robot,
         scene: Scene | None,
         collision_checker: CollisionChecking | None = None,
+        *,
+        verify: bool | int | float | str | None = None,
+        verify_seed: int = 0,
     ) -> Roadmap:
         """Read a roadmap written by :meth:`save`, for this robot and scene only.
+
+        The file's fingerprints of the model its edges were certified on (robot, scene,
+        collision checker: :mod:`~dvc_pin.planning.storage`) must be those of ``robot``,
+        ``scene`` and the checker: content, not file names, so an in-code edit, a moved
+        base, an added obstacle or a changed mesh file is refused, naming what differs.
+
+        The file's sha256 detects corruption (truncation, flipped bits), not tampering:
+        whoever can write the file can write a matching hash. ``verify`` re-certifies
+        stored edges with the collision checker, which a tampered file cannot pass.
 
         Args:
             path: the file.
@@ -296,22 +299,29 @@ class Roadmap:
             scene: the scene it must have been built for.
             collision_checker: the checker for start/goal connections and lazy edges;
                 default ``CollisionChecker(robot, scene)`` with the settings it was built
-                with. Its settings must match those stored.
+                with. Its settings (and fingerprint) must match those stored.
+            verify: None or False (default): no edge is re-checked; True or ``"all"``:
+                every certified edge is certified again; an int ``n``: a sample of ``n``
+                of them; a float in (0, 1]: that fraction (rounded up).
+            verify_seed: seed of the sample ``verify`` draws.
 
         Raises:
-            RoadmapFileError: missing, truncated or corrupt file; or built for another
-                robot, scene, or collision-checker setting.
+            RoadmapFileError: missing, truncated or corrupt file, a file of the older format
+                2 (rebuild it); built for another robot, scene, or collision checker; or a
+                re-certified edge that is not collision-free.
+            BadParameterError: a ``verify`` of another kind.
         """
         path = Path(path)
         arrays, meta = storage.read_roadmap_file(path)
         storage.check_built_for(meta, path, robot, scene)
         params = meta["params"]
-        collision_checker = storage.checker_for_file(path, params, robot, scene, collision_checker)
+        collision_checker = storage.checker_for_file(path, meta, robot, scene, collision_checker)
         expected = storage.checksum(
-            storage.robot_fingerprint(robot), storage.scene_checksum(scene), params
+            storage.robot_fingerprint(robot), storage.scene_fingerprint(scene), params
         )
         if expected != meta["checksum"]:
             raise RoadmapFileError(f"roadmap file {str(path)!r} has an inconsistent checksum")
+        storage.verify_edges(path, arrays, collision_checker, verify, verify_seed)
         graph = graph_from_arrays(arrays)
         stats = BuildStats(**meta["stats"])
         return cls(robot, scene, collision_checker, arrays["vertices"], graph, stats, params,
@@ -339,10 +349,8 @@ class Roadmap:
         with the collision checker). A failing edge is hidden (infinite weight) and:
 
         - ``replan="paper"``: Dijkstra runs again from the failing edge's first vertex,
-          the new path appended to the certified part (the paper's §IV). The new search
-          may not revisit the certified part's earlier vertices, so the path stays simple
-          (never retraces its steps); this is why the scheme is greedy and can dead-end:
-          the vertex it restarts from may have no other way to the goal.
+          appended to the certified part (the paper's §IV); it may not revisit that
+          part, so it is greedy and can dead-end (:class:`~dvc_pin.planning.Query`).
         - ``replan="restart"``: Dijkstra runs again from the start, keeping what was
           learnt (edges checked stay checked): complete over the roadmap.
         - ``replan="lazy"`` (default): A* on the vertices that see the target, edges
@@ -363,9 +371,8 @@ class Roadmap:
                 (``max_time``, ``max_expansions``, ``dynamic``, ``shortcut``, ...).
 
         The query runs as a :class:`~dvc_pin.planning.Query`, which only reads the
-        roadmap; then :meth:`commit_lazy_edges` records the lazy edges it certified or
-        refuted (nothing on an eager roadmap). ``Query(self, ...).run()`` plans without
-        that step.
+        roadmap; then :meth:`commit_lazy_edges` and dynamic sampling's commit record what
+        it learnt. ``Query(self, ...).run()`` plans without that step.
 
         Returns:
             A :class:`PlanResult`; when no path exists, or the start or goal is in
