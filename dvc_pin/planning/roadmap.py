@@ -351,11 +351,9 @@ class Roadmap:
         - ``replan="paper"``: Dijkstra runs again from the failing edge's first vertex,
           appended to the certified part (the paper's §IV); it may not revisit that
           part, so it is greedy and can dead-end (:class:`~dvc_pin.planning.Query`).
-        - ``replan="restart"``: Dijkstra runs again from the start, keeping what was
-          learnt (edges checked stay checked): complete over the roadmap.
-        - ``replan="lazy"`` (default): A* on the vertices that see the target, edges
-          checked lazily, dynamic sampling when that subgraph has no path, within the
-          budgets (:mod:`~dvc_pin.planning.lazy`); also complete over the roadmap.
+        - ``replan="restart"``: Dijkstra again from the start (complete over the roadmap).
+        - ``replan="lazy"`` (default): A* on the vertices that see the target, lazy edge
+          checks, dynamic sampling, budgets (:mod:`~dvc_pin.planning.lazy`); complete.
 
         Args:
             q_start: the start configuration, within the joint limits.
