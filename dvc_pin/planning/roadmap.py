@@ -363,8 +363,7 @@ class Roadmap:
                 :class:`~dvc_pin.planning.protocols.VisibilityChecking`).
             replan: ``"lazy"``, ``"paper"`` or ``"restart"``.
             k_connect: neighbours start and goal are joined to (default ``k_neighbours``).
-            max_dijkstra_calls: give up after this many searches (default: no limit; the
-                search ends anyway, as every failure hides an edge).
+            max_dijkstra_calls: give up after this many searches (default: no limit).
             **options: ``replan="lazy"``'s :class:`~dvc_pin.planning.lazy.LazyOptions`
                 (``max_time``, ``max_expansions``, ``dynamic``, ``shortcut``, ...).
 
