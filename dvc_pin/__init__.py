@@ -16,6 +16,7 @@ from dvc_pin.kinematics import Robot, known_robots, load_robot, solve_ik
 from dvc_pin.paper import paper_experiments
 from dvc_pin.planning import PlanResult, Roadmap
 from dvc_pin.scene import Scene, known_scenes, load_scene
+from dvc_pin.targets import Sphere
 from dvc_pin.visibility import PathVisibilityResult, VisibilityChecker, VisibilityResult
 
 __version__ = "0.2.0"
@@ -30,6 +31,7 @@ __all__ = [
     "Roadmap",
     "Robot",
     "Scene",
+    "Sphere",
     "VisibilityChecker",
     "VisibilityResult",
     "known_robots",

@@ -19,6 +19,7 @@ PUBLIC = (
     "Roadmap",
     "Robot",
     "Scene",
+    "Sphere",
     "VisibilityChecker",
     "VisibilityResult",
     "known_robots",

@@ -294,7 +294,7 @@ def test_target_behind_the_camera_is_not_visible_with_a_reason(irb6600, checker)
     [
         ([np.nan, 0.0, 1.0], None, BadTargetError),
         ([1.0, 2.0], None, BadTargetError),
-        ([[1.0, 2.0, 3.0]], None, BadTargetError),
+        ([[1.0, 2.0]], None, BadTargetError),  # (1, 3) is a point set now
         ("abc", None, BadTargetError),
         ([3.0, 0.0, 1.5], "short", ConfigurationError),
         ([3.0, 0.0, 1.5], "nan", ConfigurationError),

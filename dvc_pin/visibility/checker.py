@@ -23,6 +23,7 @@ and an evaluation cap ends the check as inconclusive, never as visible.
 from __future__ import annotations
 
 import threading
+from collections.abc import Sequence
 
 import numpy as np
 import pinocchio as pin
@@ -31,17 +32,22 @@ from dvc_pin._checks import as_array, as_bool, as_count, as_number
 from dvc_pin.camera import PinholeCamera
 from dvc_pin.certifier import Outcome, certify
 from dvc_pin.certifier.reasons import IN_VIEW, visibility_reason
-from dvc_pin.errors import BadParameterError, BadTargetError, ConfigurationError
+from dvc_pin.errors import BadParameterError, ConfigurationError
 from dvc_pin.kinematics.chain import camera_chain
 from dvc_pin.kinematics.robot import Robot
+from dvc_pin.scene.model import Scene
+from dvc_pin.targets import MAX_TARGET_DISTANCE, TargetSet, as_target, check_point
 from dvc_pin.travel.target import BOUNDS
+from dvc_pin.visibility.occlusion import SightModel, check_sight_options
 from dvc_pin.visibility.provider import FrustumProvider
 from dvc_pin.visibility.results import PathVisibilityResult, VisibilityResult
+from dvc_pin.visibility.view_check import run_view_check
+from dvc_pin.visibility.view_provider import ViewProvider
 
-__all__ = ["VisibilityChecker"]
+__all__ = ["DEFAULT_SIGHT_CLEARANCE", "MAX_TARGET_DISTANCE", "VisibilityChecker"]
 
 _ONE = np.zeros(1, dtype=np.intp)
-MAX_TARGET_DISTANCE = 100.0  # [m] farther targets are refused as a likely unit mistake
+DEFAULT_SIGHT_CLEARANCE = 0.01  # [m] the sight segment stops this far from the target
 
 
 class VisibilityChecker:
@@ -65,10 +71,26 @@ class VisibilityChecker:
             (:func:`~dvc_pin.travel.target.clearance_stays_positive`) before it is split; the
             result's ``derivative_tests`` counts those tests, ``evaluations`` still
             counts Eq. (1) tests only.
+        scene: the :class:`~dvc_pin.scene.Scene` whose obstacles may hide the target
+            (needed with ``occlusion=True``; unused otherwise).
+        occlusion: also certify the line of sight: the sight segment from the camera
+            centre to the target stays clear of every scene obstacle and every robot
+            link that is not excluded, along the whole motion and at its ends
+            (:mod:`dvc_pin.visibility.occlusion`). Off by default: the frustum-only
+            check is then exactly the paper's.
+        sight_clearance: the last stretch of the sight segment next to the target (or
+            next to a ball target's surface) that is not checked, so that the object the
+            target sits on is no occluder [m], ``>= 0``; default 0.01 m.
+        sight_excluded_links: robot links (or geometry names) that are not occluders;
+            default None: the camera's own body (every geometry on the camera frame's
+            joint, :func:`~dvc_pin.visibility.occlusion.default_excluded_links`).
+        sight_radius: the radius of the sight capsule [m], ``>= 0`` (0: a ray).
 
     Raises:
-        UnknownFrameError: ``frame`` is not a frame of the robot.
-        BadParameterError: a bad ``bound``, ``tolerance`` or ``max_evaluations``.
+        UnknownFrameError: ``frame`` is not a frame of the robot, or an excluded link
+            is not a link (or geometry) of the robot.
+        BadParameterError: a bad ``bound``, ``tolerance``, ``max_evaluations``,
+            ``sight_clearance`` or ``sight_radius``; ``occlusion=True`` without a scene.
     """
 
     def __init__(
@@ -80,6 +102,12 @@ class VisibilityChecker:
         tolerance: float = 1e-6,
         max_evaluations: int = 100_000,
         derivative_test: bool = False,
+        *,
+        scene: Scene | None = None,
+        occlusion: bool = False,
+        sight_clearance: float = DEFAULT_SIGHT_CLEARANCE,
+        sight_excluded_links: Sequence[str] | None = None,
+        sight_radius: float = 0.0,
     ):
         if not isinstance(robot, Robot):
             raise BadParameterError(f"robot must be a dvc_pin Robot, not {type(robot).__name__}")
@@ -100,6 +128,19 @@ class VisibilityChecker:
         self.tolerance = float(tolerance)
         self.max_evaluations = int(max_evaluations)
         self.derivative_test = bool(derivative_test)
+        self.occlusion = as_bool(occlusion, "occlusion")
+        self.sight_clearance, self.sight_radius = check_sight_options(sight_clearance, sight_radius)
+        if scene is not None and not isinstance(scene, Scene):
+            raise BadParameterError(f"scene must be a dvc_pin Scene or None, not {type(scene).__name__}")
+        if self.occlusion and scene is None:
+            raise BadParameterError(
+                "occlusion=True needs a scene (scene=...) whose obstacles may hide the target"
+            )
+        self.scene = scene
+        if sight_excluded_links is not None and not isinstance(sight_excluded_links, str):
+            sight_excluded_links = tuple(sight_excluded_links)
+        self.sight_excluded_links = sight_excluded_links
+        self.sight = self._sight_model()
         self._local = threading.local()
 
     # ------------------------------------------------------------ threads, pickling
@@ -115,33 +156,50 @@ class VisibilityChecker:
             data = self._local.data = self.robot.model.createData()
         return data
 
+    def _sight_model(self) -> SightModel | None:
+        """The occluders and their travel data (None without occlusion); coal shapes, not pickled."""
+        if not self.occlusion or self.scene is None:
+            return None
+        return SightModel(self.robot, self.frame, self.scene.obstacles, self.sight_clearance,
+                          self.sight_radius, self.sight_excluded_links)
+
+    def _sight_data(self) -> tuple[pin.Data, pin.GeometryData] | None:
+        """This thread's scratch ``Data`` and ``GeometryData`` of the sight model."""
+        if self.sight is None:
+            return None
+        pair = getattr(self._local, "sight", None)
+        if pair is None:
+            pair = self._local.sight = (self.robot.model.createData(), self.sight.new_geometry_data())
+        return pair
+
     def __getstate__(self):
         state = self.__dict__.copy()
         del state["_local"]
+        state["sight"] = None
         return state
 
     def __setstate__(self, state):
         self.__dict__.update(state)
+        self.sight = self._sight_model()
         self._local = threading.local()
 
     def __repr__(self) -> str:
         return (
             f"VisibilityChecker({self.robot.name!r}, frame={self.frame!r}, bound={self.bound!r}, "
-            f"tolerance={self.tolerance:g})"
+            f"tolerance={self.tolerance:g}" + (", occlusion=True" if self.occlusion else "") + ")"
         )
 
     # ---------------------------------------------------------- validation
     @staticmethod
     def _check_target(target) -> np.ndarray:
-        P = as_array(target, "target", shape=(3,), error=BadTargetError,
-                     what="3 coordinates (x, y, z) in the base frame [m]")
-        distance = float(np.linalg.norm(P))
-        if distance > MAX_TARGET_DISTANCE:
-            raise BadTargetError(
-                f"target {P.tolist()} is {distance:.4g} m from the base (more than "
-                f"{MAX_TARGET_DISTANCE:g} m): millimetres? dvc_pin works in metres"
-            )
-        return P
+        return check_point(target)
+
+    def _target(self, target) -> TargetSet | np.ndarray:
+        """A plain point (the frustum-only path, as the paper's) or a :class:`TargetSet`."""
+        ts = as_target(target)
+        if ts.kind == "point" and not self.occlusion:
+            return ts.points[0]
+        return ts
 
     # ------------------------------------------------------- single poses
     def target_in_camera(self, q, target) -> np.ndarray:
@@ -189,13 +247,20 @@ class VisibilityChecker:
         return self.camera.project(self.target_in_camera_batch(qs, target))
 
     # ------------------------------------------------------------ checks
-    def provider(self, target) -> FrustumProvider:
+    def provider(self, target) -> FrustumProvider | ViewProvider:
         """A new provider for one check of ``target`` (for :func:`~dvc_pin.certifier.certify`).
 
         It carries its own per-check state and the calling thread's Pinocchio ``Data``;
-        :meth:`check` makes one per call. Useful to inspect the bound on a piece.
+        :meth:`check` makes one per call. Useful to inspect the bound on a piece. A plain
+        point without occlusion gets the paper's one-channel
+        :class:`~dvc_pin.visibility.provider.FrustumProvider`; a ball, a point set or
+        occlusion a :class:`~dvc_pin.visibility.view_provider.ViewProvider` (channel 0
+        is the first point's frustum channel in both).
         """
-        return FrustumProvider(self, self._check_target(target), self._data())
+        P = self._target(target)
+        if isinstance(P, TargetSet):
+            return ViewProvider(self, P, self._data(), self.sight, self._sight_data())
+        return FrustumProvider(self, P, self._data())
 
     def motion_bound(self, q_a, q_b, target) -> float:
         """The bound ℓ(q_a, q_b) this checker uses for a whole segment [m].
@@ -217,20 +282,28 @@ class VisibilityChecker:
         Args:
             q_start: the segment's start, within the joint limits.
             q_end: its end.
-            target: the target in the robot's base frame [m].
+            target: in the robot's base frame [m]: a point ``(3,)``, a
+                :class:`~dvc_pin.targets.Sphere` (the whole ball in view) or a ``(k, 3)``
+                array of points (all in view); see :mod:`dvc_pin.targets`.
             record: keep the bisection tree in ``result.certificate.tree``.
+
+        With ``occlusion=True`` the line of sight to every point is certified too; a
+        hidden target's ``reason`` says ``"occluded by <name>"`` and ``occluder`` names
+        it (also at an endpoint).
 
         Raises:
             ConfigurationError: a configuration of the wrong shape, not finite, or
                 outside the joint limits.
-            BadTargetError: a target that is not 3 finite numbers.
+            BadTargetError: a target that is none of those (wrong shape, NaN, a
+                negative radius).
         """
         q_a = self.robot.check_q(q_start, within_limits=True, name="q_start")
         q_b = self.robot.check_q(q_end, within_limits=True, name="q_end")
-        P = self._check_target(target)
-        return self._check(q_a, q_b, P, record)
+        return self._check(q_a, q_b, self._target(target), record)
 
     def _check(self, q_a, q_b, P, record) -> VisibilityResult:
+        if isinstance(P, TargetSet):
+            return run_view_check(self, q_a, q_b, P, record)
         provider = self.provider(P)
         provider.set_direction(q_b - q_a)
         cert = certify(
@@ -273,7 +346,7 @@ class VisibilityChecker:
 
         Args:
             waypoints: ``(M, nq)`` configurations, ``M >= 2``, within the limits.
-            target: the target in the base frame [m].
+            target: the target in the base frame [m] (as :meth:`check` takes it).
             record: keep each segment's bisection tree.
         """
         wp = as_array(waypoints, "waypoints", shape=(None, self.robot.nq), error=ConfigurationError,
@@ -284,7 +357,7 @@ class VisibilityChecker:
             )
         qs = [self.robot.check_q(q, within_limits=True, name=f"waypoints[{i}]")
               for i, q in enumerate(wp)]
-        P = self._check_target(target)
+        P = self._target(target)
         results = []
         for i in range(len(qs) - 1):
             result = self._check(qs[i], qs[i + 1], P, record)

@@ -44,6 +44,11 @@ class VisibilityResult:
         certificate: the engine's :class:`~dvc_pin.certifier.Certificate` (``tree``
             filled when ``record=True``).
         derivative_tests: tests of the optional derivative test (0 when it is off).
+        occluder: with occlusion, the obstacle or robot link that hides the target at
+            the witness (its reason says ``"occluded by <occluder>"``); None otherwise.
+        line_of_sight: with occlusion, what the line-of-sight certificate covers (the
+            occluders, the stretch next to the target and the links left out); None
+            when occlusion is off.
     """
 
     visible: bool
@@ -55,6 +60,8 @@ class VisibilityResult:
     reason: str
     certificate: Certificate
     derivative_tests: int = 0
+    occluder: str | None = None
+    line_of_sight: str | None = None
 
     @property
     def clearance_lower_bound(self) -> float:
