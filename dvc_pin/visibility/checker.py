@@ -133,13 +133,10 @@ class VisibilityChecker:
         if scene is not None and not isinstance(scene, Scene):
             raise BadParameterError(f"scene must be a dvc_pin Scene or None, not {type(scene).__name__}")
         if self.occlusion and scene is None:
-            raise BadParameterError(
-                "occlusion=True needs a scene (scene=...) whose obstacles may hide the target"
-            )
+            raise BadParameterError("occlusion=True needs a scene (scene=...) with the occluders")
         self.scene = scene
-        if sight_excluded_links is not None and not isinstance(sight_excluded_links, str):
-            sight_excluded_links = tuple(sight_excluded_links)
-        self.sight_excluded_links = sight_excluded_links
+        ex = sight_excluded_links
+        self.sight_excluded_links = ex if ex is None or isinstance(ex, str) else tuple(ex)
         self.sight = self._sight_model()
         self._local = threading.local()
 
@@ -190,9 +187,7 @@ class VisibilityChecker:
         )
 
     # ---------------------------------------------------------- validation
-    @staticmethod
-    def _check_target(target) -> np.ndarray:
-        return check_point(target)
+    _check_target = staticmethod(check_point)
 
     def _target(self, target) -> TargetSet | np.ndarray:
         """A plain point (the frustum-only path, as the paper's) or a :class:`TargetSet`."""

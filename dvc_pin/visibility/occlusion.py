@@ -272,7 +272,7 @@ class SightModel:
         return r - (self.sight_clearance + radius) <= clearance + 1e-12
 
     # -------------------------------------------------------------- bounds
-    def travel(self, sample_a: SightSample, sample_b: SightSample, dq: np.ndarray) -> tuple[float, np.ndarray]:
+    def travel(self, sample_a: SightSample, sample_b: SightSample, dq: np.ndarray) -> tuple[float, Any]:
         """``(L_c, L_B)``: the camera centre's and each link's travel bound in the world [m].
 
         From the radii at both ends of the piece (exact there) and the joint steps
