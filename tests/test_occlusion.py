@@ -1,0 +1,303 @@
+"""Line of sight: soundness against an independent dense ray test, and each option's cases.
+
+The oracle is written here: at each of 5000 steps of a segment it places every occluder
+with Pinocchio's own kinematics, and clips the cut sight segment (from ``P + e u`` to
+the camera centre) against each occluder's half-spaces (Cyrus–Beck): a box's six faces,
+a half-space, or the convex hull of a robot mesh (trimesh's hull of the mesh's vertices,
+the shape the checker replaces the mesh with). The interval left after clipping is
+non-empty iff the segment meets the (closed) occluder. Nothing of dvc_pin's sight code
+or its distances is used.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import coal
+import numpy as np
+import pinocchio as pin
+import pytest
+import trimesh
+
+import dvc_pin
+from dvc_pin.camera import PinholeCamera
+from dvc_pin.certifier import Outcome, certify
+from dvc_pin.errors import BadParameterError, BadTargetError, IKError, UnknownFrameError
+from dvc_pin.scene import Obstacle, Scene
+from dvc_pin.visibility import VisibilityChecker
+
+STEPS = 5000
+WIDE = PinholeCamera(focal_length_mm=1.5, pixels_per_mm=(100.0, 100.0))  # ±73° across
+BIN_EXCLUDED = ("link_4", "link_6")  # link_4's convex hull (the wrist fork) encloses the flange
+
+
+# ------------------------------------------------------------------ the oracle
+def _halfspaces_of(geometry) -> tuple[np.ndarray, np.ndarray]:
+    """Outward normals and offsets (``n · x <= o`` inside) of a shape, in its own frame."""
+    if isinstance(geometry, coal.Box):
+        h = np.asarray(geometry.halfSide, dtype=float)
+        normals = np.vstack([np.eye(3), -np.eye(3)])
+        return normals, np.concatenate([h, h])
+    if isinstance(geometry, coal.Halfspace):
+        return np.asarray(geometry.n, dtype=float).reshape(1, 3), np.array([float(geometry.d)])
+    vertices = np.asarray(geometry.vertices(), dtype=float).reshape(-1, 3)
+    hull = trimesh.Trimesh(vertices=vertices).convex_hull
+    normals = np.asarray(hull.face_normals)
+    offsets = np.einsum("fi,fi->f", normals, hull.vertices[hull.faces[:, 0]])
+    return normals, offsets + 1e-9
+
+
+def _hits(A, B, normals, offsets) -> np.ndarray:
+    """Per row, whether the segment ``A → B`` meets ``{x : n · x <= o for every face}``."""
+    start = np.einsum("nfi,ni->nf", normals, A) - offsets
+    slope = np.einsum("nfi,ni->nf", normals, B - A)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = -start / slope
+    t_lo = np.where(slope < 0, t, 0.0).max(axis=1, initial=0.0)
+    t_hi = np.where(slope > 0, t, 1.0).min(axis=1, initial=1.0)
+    parallel_out = ((slope == 0) & (start > 0)).any(axis=1)
+    return (t_lo <= t_hi) & ~parallel_out
+
+
+class DenseRays:
+    """The sight segments of a robot camera at dense steps, against obstacles and links."""
+
+    def __init__(self, robot, frame, obstacles, excluded_links, clearance=0.01):
+        self.robot = robot
+        self.frame_id = robot.frame_id(frame)
+        self.clearance = clearance
+        model = robot.model
+        self.obstacles = [(_halfspaces_of(o.geometry), o.placement) for o in obstacles]
+        self.links = []
+        for g, obj in enumerate(robot.collision_model.geometryObjects):
+            if model.frames[obj.parentFrame].name not in excluded_links:
+                self.links.append((g, _halfspaces_of(obj.geometry)))
+        # a bounding ball of each link in its frame, to skip the steps far from it
+        self.balls = {}
+        for g, _ in self.links:
+            geometry = robot.collision_model.geometryObjects[g].geometry
+            if isinstance(geometry, coal.Box):
+                centre, radius = np.zeros(3), float(np.linalg.norm(geometry.halfSide))
+            else:
+                v = np.asarray(geometry.vertices(), dtype=float).reshape(-1, 3)
+                centre = 0.5 * (v.min(0) + v.max(0))
+                radius = float(np.linalg.norm(v - centre, axis=1).max())
+            self.balls[g] = (centre, radius + 1e-6)
+
+    def occluded(self, q_a, q_b, targets, steps=STEPS) -> np.ndarray:
+        """``(steps,)`` True where some target's cut sight segment meets an occluder."""
+        model, gm = self.robot.model, self.robot.collision_model
+        data = model.createData()
+        s = np.linspace(0.0, 1.0, steps)
+        centres = np.empty((steps, 3))
+        joints = np.empty((steps, model.njoints, 4, 4))  # Pinocchio's joint placements
+        for k, sk in enumerate(s):
+            pin.forwardKinematics(model, data, q_a + sk * (q_b - q_a))
+            centres[k] = pin.updateFramePlacement(model, data, self.frame_id).translation
+            joints[k] = [M.homogeneous for M in data.oMi]
+        link_poses = {}
+        for g, _ in self.links:
+            obj = gm.geometryObjects[g]
+            H = joints[:, obj.parentJoint] @ obj.placement.homogeneous
+            link_poses[g] = (H[:, :3, :3], H[:, :3, 3])
+        hit = np.zeros(steps, dtype=bool)
+        for P in np.atleast_2d(targets):
+            rel = centres - P
+            r = np.linalg.norm(rel, axis=1)
+            hit |= r <= self.clearance
+            A = P + self.clearance * rel / np.maximum(r, 1e-12)[:, None]
+            for (n, o), M in self.obstacles:
+                nw = np.broadcast_to(n @ M.rotation.T, (steps, *n.shape))
+                ow = np.broadcast_to(o + nw[0] @ M.translation, (steps, len(o)))
+                hit |= _hits(A, centres, nw, ow)
+            for g, (n, o) in self.links:
+                R, t = link_poses[g]
+                centre, radius = self.balls[g]
+                x = np.einsum("nij,j->ni", R, centre) + t  # the ball's centre per step
+                d = centres - A
+                w = np.clip(np.einsum("ni,ni->n", x - A, d) / np.einsum("ni,ni->n", d, d), 0.0, 1.0)
+                near = np.flatnonzero(np.linalg.norm(A + w[:, None] * d - x, axis=1) <= radius)
+                if near.size == 0:
+                    continue
+                nw = np.einsum("nij,fj->nfi", R[near], n)
+                hit[near] |= _hits(A[near], centres[near], nw, o + np.einsum("nfi,ni->nf", nw, t[near]))
+        return hit
+
+
+# ------------------------------------------------------------------ fixtures
+@pytest.fixture(scope="module")
+def bin_scene():
+    return dvc_pin.load_scene("bin_picking")
+
+
+def _hand_eye(name, parent, xyz):
+    robot = dvc_pin.load_robot(name)
+    robot.add_frame("camera", parent, pin.SE3(np.eye(3), np.array(xyz, dtype=float)))
+    return robot
+
+
+@pytest.fixture(scope="module")
+def hand_eye_robots():
+    return {
+        "ur5": _hand_eye("ur5", "tool0", (0.0, 0.07, 0.02)),
+        "panda": _hand_eye("panda", "panda_hand", (0.07, 0.0, 0.04)),
+    }
+
+
+def _box(name, centre, axis, size):
+    """A box obstacle of ``size`` (x, y, z) with its z along ``axis``."""
+    axis = np.asarray(axis, dtype=float) / np.linalg.norm(axis)
+    helper = np.array([1.0, 0.0, 0.0]) if abs(axis[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
+    x = np.cross(helper, axis)
+    x /= np.linalg.norm(x)
+    R = np.column_stack([x, np.cross(axis, x), axis])
+    return Obstacle(name, "box", {"size": tuple(size)}, pin.SE3(R, np.asarray(centre, dtype=float)),
+                    coal.Box(*size))
+
+
+def _scene_with(robot, obstacles):
+    return Scene("test", None, robot, tuple(obstacles), camera_frame="camera")
+
+
+def _camera(robot, q, frame="camera"):
+    pose = robot.fk(q, frame)
+    return pose.translation.copy(), pose.rotation.copy()
+
+
+def _short_segment(robot, rng, scale):
+    q_mid = robot.random_configuration(rng)
+    dq = rng.normal(size=robot.nq)
+    dq *= scale / np.linalg.norm(dq)
+    q_a = np.clip(q_mid - dq, robot.lower, robot.upper)
+    q_b = np.clip(q_mid + dq, robot.lower, robot.upper)
+    return q_a, q_b
+
+
+def _bar_case(robot, rng, where):
+    """A segment, a target ahead of the camera and a 5 mm bar across the mid sight line.
+
+    The bar is perpendicular to the mid sight line and to the camera's motion, so the
+    line sweeps across it; ``where`` puts it near the camera, near the target, or anywhere.
+    A box under the target (its top 4 mm below it, facing the camera) is the object the
+    target sits on.
+    """
+    q_a, q_b = _short_segment(robot, rng, rng.uniform(0.05, 0.3))
+    c_a, _ = _camera(robot, q_a)
+    c_b, _ = _camera(robot, q_b)
+    c_m, R_m = _camera(robot, 0.5 * (q_a + q_b))
+    P = c_m + rng.uniform(0.5, 1.2) * R_m[:, 2] + rng.normal(scale=0.05, size=3)
+    u = (c_m - P) / np.linalg.norm(c_m - P)
+    lam = {"camera": rng.uniform(0.8, 0.95), "target": rng.uniform(0.03, 0.15)}.get(where, rng.uniform(0.1, 0.9))
+    motion = c_b - c_a
+    axis = np.cross(u, motion) if np.linalg.norm(np.cross(u, motion)) > 1e-6 else np.cross(u, [0, 0, 1.0])
+    sweep = np.cross(axis / np.linalg.norm(axis), u)  # the direction the sight line sweeps
+    offset = rng.uniform(-1.0, 1.0) * (0.7 * lam * np.linalg.norm(motion) + 0.01) * sweep
+    x = P + lam * (c_m - P) + offset
+    bar = _box("bar", x, axis, (0.005, 0.005, 0.4))
+    support = _box("support", P - (0.004 + 0.05) * u, u, (0.2, 0.2, 0.1))
+    return q_a, q_b, P, [bar, support]
+
+
+# ------------------------------------------------------------------ soundness
+@pytest.mark.parametrize("name", ["ur5", "panda"])
+def test_thin_bars_near_camera_and_target_are_never_missed(name, hand_eye_robots):
+    robot = hand_eye_robots[name]
+    rng = np.random.default_rng(12 if name == "ur5" else 13)
+    tally = {"certified": 0, "occluded": 0, "caught": 0}
+    for i in range(14):
+        q_a, q_b, P, obstacles = _bar_case(robot, rng, ("camera", "target", "any")[i % 3])
+        checker = VisibilityChecker(robot, WIDE, frame="camera", scene=_scene_with(robot, obstacles),
+                                    occlusion=True)
+        oracle = DenseRays(robot, "camera", obstacles, checker.sight.excluded_links)
+        result = checker.check(q_a, q_b, P)
+        occluded = oracle.occluded(q_a, q_b, P)
+        tally["certified"] += result.visible
+        tally["occluded"] += occluded.any()
+        if occluded.any():
+            assert not result.visible, (name, i, np.flatnonzero(occluded)[:3])
+            tally["caught"] += result.occluder is not None
+    assert tally["certified"] >= 2 and tally["occluded"] >= 3, tally
+
+
+@pytest.mark.parametrize("name", ["ur5", "panda"])
+def test_a_link_crossing_the_sight_line_is_never_missed(name, hand_eye_robots):
+    """Sight channels alone (the engine's ``channels``): targets behind a link at mid-segment."""
+    robot = hand_eye_robots[name]
+    rng = np.random.default_rng(21 if name == "ur5" else 22)
+    checker = VisibilityChecker(robot, WIDE, frame="camera", scene=_scene_with(robot, []), occlusion=True)
+    oracle = DenseRays(robot, "camera", [], checker.sight.excluded_links)
+    links = [g for g, _ in oracle.links]
+    certified = occluded_cases = 0
+    for _ in range(12):
+        q_a, q_b = _short_segment(robot, rng, rng.uniform(0.05, 0.25))
+        q_m = 0.5 * (q_a + q_b)
+        data = robot.model.createData()
+        gdata = pin.GeometryData(robot.collision_model)
+        pin.updateGeometryPlacements(robot.model, data, robot.collision_model, gdata, q_m)
+        g = int(rng.choice(links))  # the sight line grazes one of its vertices at mid-segment
+        geometry = robot.collision_model.geometryObjects[g].geometry
+        local = (np.asarray(geometry.vertices(), dtype=float).reshape(-1, 3)
+                 if not isinstance(geometry, coal.Box) else np.asarray(geometry.halfSide).reshape(1, 3))
+        x = gdata.oMg[g].act(local[rng.integers(len(local))])
+        c_m, _ = _camera(robot, q_m)
+        P = c_m + rng.uniform(1.3, 2.0) * (x - c_m) + rng.normal(scale=0.02, size=3)
+        provider = checker.provider(P)
+        provider.set_direction(q_b - q_a)
+        cert = certify(provider, q_a, q_b, tolerance=1e-6, max_evaluations=200_000,
+                       channels=np.arange(1, provider.n_channels))
+        occluded = oracle.occluded(q_a, q_b, P)
+        certified += cert.certified
+        occluded_cases += occluded.any()
+        if occluded.any():
+            assert not cert.certified
+    assert certified >= 1 and occluded_cases >= 3, (certified, occluded_cases)
+
+
+def _look_at(scene, position, rng):
+    """A configuration whose camera sits at ``position`` and looks at the pick point."""
+    P = scene.targets["pick"]
+    z = (P - position) / np.linalg.norm(P - position)
+    x = np.cross([0.0, 1.0, 0.0], z)
+    x /= np.linalg.norm(x)
+    pose = pin.SE3(np.column_stack([x, np.cross(z, x), z]), np.asarray(position, dtype=float))
+    try:
+        return dvc_pin.solve_ik(scene.robot, scene.camera_frame, pose, scene.configurations["approach"],
+                                position_tolerance=1e-4, rotation_tolerance=1e-3, restarts=2,
+                                seed=int(rng.integers(1 << 30))).q
+    except IKError:
+        return None
+
+
+def test_bin_walls_hide_the_pick_point_from_low_views(bin_scene):
+    """The bin cell (IRB6600): random low and high views, the walls and the arm as occluders."""
+    rng = np.random.default_rng(5)
+    P = bin_scene.targets["pick"]
+    checker = VisibilityChecker(bin_scene.robot, WIDE, frame=bin_scene.camera_frame, scene=bin_scene,
+                                occlusion=True, sight_excluded_links=BIN_EXCLUDED)
+    plain = VisibilityChecker(bin_scene.robot, WIDE, frame=bin_scene.camera_frame)
+    oracle = DenseRays(bin_scene.robot, bin_scene.camera_frame, bin_scene.obstacles, BIN_EXCLUDED)
+    counts = {"plain visible": 0, "plain visible, occluded": 0, "certified": 0}
+    cases = 0
+    while cases < 10:
+        ends = []
+        for _ in range(2):
+            azimuth = rng.uniform(-0.9, 0.9) + np.pi
+            elevation = rng.uniform(0.3, 0.9)
+            d = rng.uniform(0.7, 1.2)
+            ends.append(P + d * np.array([np.cos(elevation) * np.cos(azimuth),
+                                          np.cos(elevation) * np.sin(azimuth), np.sin(elevation)]))
+        q_a, q_b = (_look_at(bin_scene, c, rng) for c in ends)
+        if q_a is None or q_b is None:
+            continue
+        cases += 1
+        occluded = oracle.occluded(q_a, q_b, P)
+        result = checker.check(q_a, q_b, P)
+        base = plain.check(q_a, q_b, P)
+        counts["plain visible"] += base.visible
+        counts["plain visible, occluded"] += base.visible and occluded.any()
+        counts["certified"] += result.visible
+        if occluded.any():
+            assert not result.visible
+        if result.visible:
+            assert base.visible  # the frustum channel is the plain check's
+    assert counts["certified"] >= 1 and counts["plain visible, occluded"] >= 1, counts
