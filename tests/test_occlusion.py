@@ -11,8 +11,6 @@ or its distances is used.
 
 from __future__ import annotations
 
-import dataclasses
-
 import coal
 import numpy as np
 import pinocchio as pin
@@ -44,13 +42,14 @@ def _halfspaces_of(geometry) -> tuple[np.ndarray, np.ndarray]:
     hull = trimesh.Trimesh(vertices=vertices).convex_hull
     normals = np.asarray(hull.face_normals)
     offsets = np.einsum("fi,fi->f", normals, hull.vertices[hull.faces[:, 0]])
-    return normals, offsets + 1e-9
+    planes = np.unique(np.round(np.c_[normals, offsets], 12), axis=0)  # coplanar triangles once
+    return planes[:, :3], planes[:, 3] + 1e-9
 
 
 def _hits(A, B, normals, offsets) -> np.ndarray:
     """Per row, whether the segment ``A → B`` meets ``{x : n · x <= o for every face}``."""
-    start = np.einsum("nfi,ni->nf", normals, A) - offsets
-    slope = np.einsum("nfi,ni->nf", normals, B - A)
+    start = (normals @ A[:, :, None])[..., 0] - offsets
+    slope = (normals @ (B - A)[:, :, None])[..., 0]
     with np.errstate(divide="ignore", invalid="ignore"):
         t = -start / slope
     t_lo = np.where(slope < 0, t, 0.0).max(axis=1, initial=0.0)
@@ -119,8 +118,8 @@ class DenseRays:
                 near = np.flatnonzero(np.linalg.norm(A + w[:, None] * d - x, axis=1) <= radius)
                 if near.size == 0:
                     continue
-                nw = np.einsum("nij,fj->nfi", R[near], n)
-                hit[near] |= _hits(A[near], centres[near], nw, o + np.einsum("nfi,ni->nf", nw, t[near]))
+                nw = n @ R[near].transpose(0, 2, 1)  # the faces' normals in the world, per step
+                hit[near] |= _hits(A[near], centres[near], nw, o + (nw @ t[near][:, :, None])[..., 0])
         return hit
 
 
@@ -187,7 +186,8 @@ def _bar_case(robot, rng, where):
     c_m, R_m = _camera(robot, 0.5 * (q_a + q_b))
     P = c_m + rng.uniform(0.5, 1.2) * R_m[:, 2] + rng.normal(scale=0.05, size=3)
     u = (c_m - P) / np.linalg.norm(c_m - P)
-    lam = {"camera": rng.uniform(0.8, 0.95), "target": rng.uniform(0.03, 0.15)}.get(where, rng.uniform(0.1, 0.9))
+    spans = {"camera": (0.8, 0.95), "target": (0.03, 0.15)}
+    lam = rng.uniform(*spans.get(where, (0.1, 0.9)))
     motion = c_b - c_a
     axis = np.cross(u, motion) if np.linalg.norm(np.cross(u, motion)) > 1e-6 else np.cross(u, [0, 0, 1.0])
     sweep = np.cross(axis / np.linalg.norm(axis), u)  # the direction the sight line sweeps
@@ -301,3 +301,177 @@ def test_bin_walls_hide_the_pick_point_from_low_views(bin_scene):
         if result.visible:
             assert base.visible  # the frustum channel is the plain check's
     assert counts["certified"] >= 1 and counts["plain visible, occluded"] >= 1, counts
+
+
+# ------------------------------------------------------------- each option
+@pytest.fixture(scope="module")
+def ur5_view(hand_eye_robots):
+    """A UR5 segment along which the target 0.8 m ahead stays in view and unhidden by the arm."""
+    robot = hand_eye_robots["ur5"]
+    free = VisibilityChecker(robot, WIDE, frame="camera", scene=_scene_with(robot, []), occlusion=True)
+    rng = np.random.default_rng(3)
+    while True:
+        q_a = robot.random_configuration(rng)
+        q_b = np.clip(q_a + 0.08 * rng.normal(size=robot.nq), robot.lower, robot.upper)
+        c, R = _camera(robot, 0.5 * (q_a + q_b))
+        P = c + 0.8 * R[:, 2]
+        if free.check(q_a, q_b, P).visible:
+            return robot, q_a, q_b, P
+
+
+def _checker(robot, obstacles, **options):
+    return VisibilityChecker(robot, WIDE, frame="camera", scene=_scene_with(robot, obstacles),
+                             occlusion=True, **options)
+
+
+def _bar_across(robot, q, P, lam, shift=0.0, width=0.005):
+    """A bar across the sight line of ``q`` at fraction ``lam`` from the target, moved by ``shift``."""
+    c, R = _camera(robot, q)
+    u = (c - P) / np.linalg.norm(c - P)
+    side = np.cross(u, R[:, 0])
+    side /= np.linalg.norm(side)
+    return _box("bar", P + lam * (c - P) + shift * np.cross(side, u), side, (width, width, 0.4))
+
+
+def test_an_occluder_at_an_endpoint_is_named(ur5_view):
+    robot, q_a, q_b, P = ur5_view
+    hidden = _checker(robot, [_bar_across(robot, q_a, P, 0.5)]).check(q_a, q_b, P)
+    assert not hidden.visible and hidden.outcome is Outcome.ENDPOINT
+    assert hidden.occluder == "bar" and "occluded by bar" in hidden.reason and "start" in hidden.reason
+    assert hidden.witness.s == 0.0 and np.array_equal(hidden.witness.q, q_a)
+    clear = _checker(robot, [_bar_across(robot, q_a, P, 0.5, shift=0.3)]).check(q_a, q_b, P)
+    assert clear.visible and clear.occluder is None and "unoccluded" in clear.reason
+    assert clear.line_of_sight is not None and "0.01 m" in clear.line_of_sight
+
+
+def test_an_occluder_inside_the_motion_is_found_with_its_witness(ur5_view):
+    robot, q_a, q_b, P = ur5_view
+    q_m = 0.5 * (q_a + q_b)
+    result = _checker(robot, [_bar_across(robot, q_m, P, 0.3)]).check(q_a, q_b, P)
+    plain = VisibilityChecker(robot, WIDE, frame="camera").check(q_a, q_b, P)
+    assert plain.visible and not result.visible
+    assert result.occluder == "bar" and "occluded by bar" in result.reason
+    s = result.witness.s
+    assert np.allclose(result.witness.q, q_a + s * (q_b - q_a))
+    assert DenseRays(robot, "camera", [_bar_across(robot, q_m, P, 0.3)], ()).occluded(
+        result.witness.q, result.witness.q, P, steps=1)[0]
+
+
+def test_the_object_the_target_sits_on_is_not_an_occluder(ur5_view):
+    robot, q_a, q_b, P = ur5_view
+    c, _ = _camera(robot, q_a)
+    u = (c - P) / np.linalg.norm(c - P)
+    support = _box("table", P - 0.05 * u, u, (0.3, 0.3, 0.1))  # its top face through P
+    assert _checker(robot, [support]).check(q_a, q_b, P).visible
+    touching = _checker(robot, [support], sight_clearance=0.0).check(q_a, q_b, P)
+    assert not touching.visible and touching.occluder == "table"
+
+
+def test_excluded_links_are_not_occluders(hand_eye_robots):
+    robot = hand_eye_robots["ur5"]
+    default = _checker(robot, [])
+    assert default.sight.excluded_links == ("ee_link", "wrist_3_link")
+    rng = np.random.default_rng(8)
+    for _ in range(200):  # a view the forearm hides, with the target in the frustum
+        q = robot.random_configuration(rng)
+        data = robot.model.createData()
+        c, R = _camera(robot, q)
+        forearm = robot.collision_model.geometryObjects[3]
+        gdata = pin.GeometryData(robot.collision_model)
+        pin.updateGeometryPlacements(robot.model, data, robot.collision_model, gdata, q)
+        P = c + 1.8 * (gdata.oMg[3].translation - c)
+        if (VisibilityChecker(robot, WIDE, frame="camera").clearance(q, P) > 0.01
+                and default.check(q, q, P).occluder == forearm.name):
+            break
+    else:
+        pytest.fail("no view hidden by the forearm found")
+    again = _checker(robot, [], sight_excluded_links=["ee_link", "wrist_3_link", "forearm_link"])
+    assert again.check(q, q, P).occluder != forearm.name
+
+
+def test_a_ball_must_be_whole_in_view_and_unhidden(ur5_view):
+    robot, q_a, q_b, P = ur5_view
+    near_miss = _bar_across(robot, q_a, P, 0.5, shift=0.04)
+    checker = _checker(robot, [near_miss])
+    assert checker.check(q_a, q_b, dvc_pin.Sphere(P, 0.0)).visible
+    assert checker.check(q_a, q_b, dvc_pin.Sphere(P, 0.01)).visible
+    hidden = checker.check(q_a, q_b, dvc_pin.Sphere(P, 0.08))  # its edge passes behind the bar
+    assert not hidden.visible and hidden.occluder == "bar"
+    plain = VisibilityChecker(robot, WIDE, frame="camera")
+    assert plain.check(q_a, q_b, dvc_pin.Sphere(P, 0.05)).visible
+    huge = plain.check(q_a, q_b, dvc_pin.Sphere(P, 2.0))  # wider than the view at 0.8 m
+    assert not huge.visible and huge.occluder is None and "outside" in huge.reason
+
+
+def test_every_point_of_a_set_must_be_in_view_and_unhidden(ur5_view):
+    robot, q_a, q_b, P = ur5_view
+    c, R = _camera(robot, q_a)
+    other = P + 0.1 * R[:, 0]
+    bar = _bar_across(robot, q_a, other, 0.5)
+    points = np.array([P, other])
+    checker = _checker(robot, [bar])
+    assert checker.check(q_a, q_b, points[:1]).visible
+    hidden = checker.check(q_a, q_b, points)
+    assert not hidden.visible and hidden.occluder == "bar" and "point 1" in hidden.reason
+    plain = VisibilityChecker(robot, WIDE, frame="camera")
+    assert plain.check(q_a, q_b, points).visible
+    outside = plain.check(q_a, q_b, np.array([P, c - R[:, 2]]))  # behind the camera
+    assert not outside.visible and "point 1" in outside.reason
+
+
+def test_occlusion_off_keeps_the_plain_check(bin_scene):
+    q = bin_scene.configurations
+    P = bin_scene.targets["pick"]
+    camera = PinholeCamera.paper()
+    plain = VisibilityChecker(bin_scene.robot, camera, frame=bin_scene.camera_frame)
+    with_scene = VisibilityChecker(bin_scene.robot, camera, frame=bin_scene.camera_frame, scene=bin_scene)
+    for a, b in (("start", "approach"), ("approach", "pick"), ("start", "corner")):
+        r1, r2 = plain.check(q[a], q[b], P), with_scene.check(q[a], q[b], P)
+        assert (r1.visible, r1.evaluations, r1.reason) == (r2.visible, r2.evaluations, r2.reason)
+        assert r2.line_of_sight is None and r2.occluder is None
+
+
+def test_a_checker_with_occlusion_pickles(bin_scene):
+    import pickle
+
+    q = bin_scene.configurations
+    checker = VisibilityChecker(bin_scene.robot, WIDE, frame=bin_scene.camera_frame, scene=bin_scene,
+                                occlusion=True, sight_excluded_links=BIN_EXCLUDED)
+    copy = pickle.loads(pickle.dumps(checker))
+    r1 = checker.check(q["approach"], q["pick"], bin_scene.targets["pick"])
+    r2 = copy.check(q["approach"], q["pick"], bin_scene.targets["pick"])
+    assert (r1.visible, r1.evaluations, r1.reason) == (r2.visible, r2.evaluations, r2.reason)
+
+
+# ------------------------------------------------------------------ bad input
+def test_bad_options_raise_typed_errors(bin_scene):
+    robot, frame = bin_scene.robot, bin_scene.camera_frame
+    with pytest.raises(BadParameterError, match="scene"):
+        VisibilityChecker(robot, WIDE, frame=frame, occlusion=True)
+    with pytest.raises(UnknownFrameError, match="link_9"):
+        VisibilityChecker(robot, WIDE, frame=frame, scene=bin_scene, occlusion=True,
+                          sight_excluded_links=["link_9"])
+    for bad in ({"sight_clearance": -0.01}, {"sight_radius": float("nan")}, {"occlusion": "yes"}):
+        with pytest.raises(BadParameterError):
+            VisibilityChecker(robot, WIDE, frame=frame, scene=bin_scene, **bad)
+    with pytest.raises(BadParameterError, match="Scene"):
+        VisibilityChecker(robot, WIDE, frame=frame, scene="bin_picking", occlusion=True)
+
+
+@pytest.mark.parametrize(
+    "target",
+    [np.zeros((0, 3)), np.zeros((2, 4)), np.zeros((2, 3, 3)), [[1.0, np.nan, 0.5]], "pick",
+     [[1.0, 2.0, 3.0], [1.0, 2.0]]],
+)
+def test_bad_targets_raise_typed_errors(bin_scene, target):
+    checker = VisibilityChecker(bin_scene.robot, WIDE, frame=bin_scene.camera_frame)
+    q = bin_scene.configurations
+    with pytest.raises(BadTargetError):
+        checker.check(q["approach"], q["pick"], target)
+
+
+def test_bad_spheres_raise_typed_errors():
+    for centre, radius in (([0.0, 0.0, 1.0], -0.1), ([0.0, np.nan, 1.0], 0.1), ([0.0, 1.0], 0.1),
+                           ([0.0, 0.0, 1.0], float("inf")), ([0.0, 0.0, 1.0], "big")):
+        with pytest.raises(BadTargetError):
+            dvc_pin.Sphere(centre, radius)
