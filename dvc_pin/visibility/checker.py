@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import threading
 from collections.abc import Sequence
+from typing import TYPE_CHECKING
 
 import numpy as np
 import pinocchio as pin
@@ -35,7 +36,6 @@ from dvc_pin.certifier.reasons import IN_VIEW, visibility_reason
 from dvc_pin.errors import BadParameterError, ConfigurationError
 from dvc_pin.kinematics.chain import camera_chain
 from dvc_pin.kinematics.robot import Robot
-from dvc_pin.scene.model import Scene
 from dvc_pin.targets import MAX_TARGET_DISTANCE, TargetSet, as_target, check_point
 from dvc_pin.travel.target import BOUNDS
 from dvc_pin.visibility.occlusion import SightModel, check_sight_options
@@ -43,6 +43,9 @@ from dvc_pin.visibility.provider import FrustumProvider
 from dvc_pin.visibility.results import PathVisibilityResult, VisibilityResult
 from dvc_pin.visibility.view_check import run_view_check
 from dvc_pin.visibility.view_provider import ViewProvider
+
+if TYPE_CHECKING:
+    from dvc_pin.scene.model import Scene
 
 __all__ = ["DEFAULT_SIGHT_CLEARANCE", "MAX_TARGET_DISTANCE", "VisibilityChecker"]
 
@@ -128,15 +131,9 @@ class VisibilityChecker:
         self.tolerance = float(tolerance)
         self.max_evaluations = int(max_evaluations)
         self.derivative_test = bool(derivative_test)
-        self.occlusion = as_bool(occlusion, "occlusion")
-        self.sight_clearance, self.sight_radius = check_sight_options(sight_clearance, sight_radius)
-        if scene is not None and not isinstance(scene, Scene):
-            raise BadParameterError(f"scene must be a dvc_pin Scene or None, not {type(scene).__name__}")
-        if self.occlusion and scene is None:
-            raise BadParameterError("occlusion=True needs a scene (scene=...) with the occluders")
-        self.scene = scene
-        ex = sight_excluded_links
-        self.sight_excluded_links = ex if ex is None or isinstance(ex, str) else tuple(ex)
+        (self.scene, self.occlusion, self.sight_clearance, self.sight_radius,
+         self.sight_excluded_links) = check_sight_options(
+            scene, occlusion, sight_clearance, sight_radius, sight_excluded_links)
         self.sight = self._sight_model()
         self._local = threading.local()
 
@@ -211,8 +208,13 @@ class VisibilityChecker:
         return float(self.camera.frustum.clearance(self.target_in_camera(q, target)))
 
     def is_visible(self, q, target) -> bool:
-        """True when the target is strictly inside the frustum at ``q``."""
-        return self.clearance(q, target) > 0.0
+        """True when the target is strictly inside the frustum at ``q`` (and, with occlusion, unhidden)."""
+        P = self._target(target)
+        if not isinstance(P, TargetSet):
+            return self.clearance(q, P) > 0.0
+        provider = self.provider(P)
+        d, _ = provider.evaluate(self.robot.check_q(q), np.arange(provider.n_channels), 0.0)
+        return bool(np.min(d) > 0.0)
 
     def image_point(self, q, target) -> np.ndarray:
         """``(x_i, y_i)`` [px] of the target at ``q`` (NaN when behind the camera)."""

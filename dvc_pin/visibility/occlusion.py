@@ -66,7 +66,7 @@ import coal
 import numpy as np
 import pinocchio as pin
 
-from dvc_pin._checks import as_number
+from dvc_pin._checks import as_bool, as_number
 from dvc_pin.collision.distances import CLOSED_FORM, GJK_GAP, ROUNDING, SQRT_GJK_GAP, shape_kind
 from dvc_pin.errors import BadParameterError, UnknownFrameError
 from dvc_pin.kinematics.robot import Robot
@@ -284,12 +284,29 @@ class SightModel:
         return float(ell[self.n_links]), ell[: self.n_links]
 
 
-def check_sight_options(sight_clearance: Any, sight_radius: Any) -> tuple[float, float]:
-    """Validated ``sight_clearance`` and ``sight_radius`` [m] (both finite, ``>= 0``)."""
+def check_sight_options(
+    scene: Any, occlusion: Any, sight_clearance: Any, sight_radius: Any, excluded_links: Any
+) -> tuple[Any, bool, float, float, Any]:
+    """The checker's line-of-sight options, validated: ``(scene, occlusion, clearance, radius, excluded)``.
+
+    Raises:
+        BadParameterError: ``scene`` not a :class:`~dvc_pin.scene.Scene` (or None),
+            ``occlusion`` not a bool or True without a scene, ``sight_clearance`` or
+            ``sight_radius`` negative, not finite or more than 10 m.
+    """
+    from dvc_pin.scene.model import Scene
+
+    if scene is not None and not isinstance(scene, Scene):
+        raise BadParameterError(f"scene must be a dvc_pin Scene or None, not {type(scene).__name__}")
+    occlusion = as_bool(occlusion, "occlusion")
+    if occlusion and scene is None:
+        raise BadParameterError("occlusion=True needs a scene (scene=...) with the occluders")
     clearance = as_number(sight_clearance, "sight_clearance", nonnegative=True, unit="m")
     radius = as_number(sight_radius, "sight_radius", nonnegative=True, unit="m")
     if clearance > 10.0 or radius > 10.0:
         raise BadParameterError(
             f"sight_clearance ({clearance:g} m) and sight_radius ({radius:g} m) must be at most 10 m"
         )
-    return clearance, radius
+    if excluded_links is not None and not isinstance(excluded_links, str):
+        excluded_links = tuple(excluded_links)
+    return scene, occlusion, clearance, radius, excluded_links
