@@ -475,3 +475,15 @@ def test_bad_spheres_raise_typed_errors():
                            ([0.0, 0.0, 1.0], float("inf")), ([0.0, 0.0, 1.0], "big")):
         with pytest.raises(BadTargetError):
             dvc_pin.Sphere(centre, radius)
+
+
+def test_binpick_certifies_the_line_of_sight(tmp_path, capsys):
+    from dvc_pin.cli import main
+
+    common = ["binpick", "--vertices", "30", "--neighbours", "6", "--workers", "1", "--no-progress",
+              "--out", str(tmp_path)]
+    assert main([*common, "--occlusion", "--sight-exclude", "link_9"]) == 2
+    assert "link_9" in capsys.readouterr().err
+    code = main([*common, "--occlusion", "--sight-exclude", "link_4", "--sight-exclude", "link_6"])
+    out = capsys.readouterr().out
+    assert code in (0, 1) and "line of sight certified too" in out and "link_4, link_6" in out

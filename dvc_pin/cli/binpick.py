@@ -62,6 +62,15 @@ def register(subparsers) -> None:
     parser.add_argument(
         "--no-progress", action="store_true", help="no progress bar (it is shown only on a terminal)"
     )
+    parser.add_argument(
+        "--occlusion", action="store_true",
+        help="also certify the line of sight: no obstacle or robot link hides the target",
+    )
+    parser.add_argument(
+        "--sight-exclude", action="append", default=None, metavar="LINK",
+        help="with --occlusion, a robot link that is not an occluder (repeat; default: the "
+             "camera's own link)",
+    )
     parser.add_argument("--view", action="store_true",
                         help="show the cell and the path in meshcat (a browser page), wait for Enter")
     parser.add_argument("--html", type=Path, default=None, metavar="OUT.html",
@@ -111,7 +120,9 @@ def run(args: argparse.Namespace) -> int:
     q_start = np.asarray(scene.configurations[args.start], dtype=float)
     target = np.asarray(scene.targets[args.target], dtype=float)
     camera = PinholeCamera.paper()
-    visibility = VisibilityChecker(robot, camera, frame=scene.camera_frame)
+    visibility = VisibilityChecker(robot, camera, frame=scene.camera_frame,
+                                   scene=scene if args.occlusion else None, occlusion=args.occlusion,
+                                   sight_excluded_links=args.sight_exclude)
     collision = CollisionChecker(robot, scene)
 
     t = time.perf_counter()
@@ -121,6 +132,9 @@ def run(args: argparse.Namespace) -> int:
     print(f"scene {scene.name}: robot {robot.name}, camera frame {scene.camera_frame!r}, "
           f"tool frame {scene.tool_frame!r}")
     print(f"target {args.target!r} at {np.round(target, 4).tolist()} m (world)")
+    if visibility.sight is not None:
+        print(f"line of sight certified too; not occluders: the links "
+              f"{', '.join(visibility.sight.excluded_links) or 'none'}")
     print(f"start {args.start!r}: {_fmt_q(q_start)} rad")
     print(f"goal by IK (tool tip on the target, pointing down): {_fmt_q(q_goal)} rad, "
           f"residual {ik.position_error:.1e} m / {ik.rotation_error:.1e} rad, "
