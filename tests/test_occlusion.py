@@ -83,8 +83,13 @@ class DenseRays:
                 radius = float(np.linalg.norm(v - centre, axis=1).max())
             self.balls[g] = (centre, radius + 1e-6)
 
-    def occluded(self, q_a, q_b, targets, steps=STEPS) -> np.ndarray:
-        """``(steps,)`` True where some target's cut sight segment meets an occluder."""
+    def occluded(self, q_a, q_b, targets, steps=STEPS, radius=0.0, rays=12) -> np.ndarray:
+        """``(steps,)`` True where some target's cut sight segment meets an occluder.
+
+        With ``radius > 0`` each target is a ball: ``rays`` lines from the camera centre to
+        points of its surface (and its centre) are cast, each cut where the matching point
+        of the centre's line is within ``clearance + radius`` of the centre.
+        """
         model, gm = self.robot.model, self.robot.collision_model
         data = model.createData()
         s = np.linspace(0.0, 1.0, steps)
@@ -100,26 +105,37 @@ class DenseRays:
             H = joints[:, obj.parentJoint] @ obj.placement.homogeneous
             link_poses[g] = (H[:, :3, :3], H[:, :3, 3])
         hit = np.zeros(steps, dtype=bool)
+        cut = self.clearance + radius
+        directions = np.random.default_rng(0).normal(size=(rays, 3))
+        directions /= np.linalg.norm(directions, axis=1)[:, None]
+        offsets = np.vstack([np.zeros((1, 3)), radius * directions]) if radius > 0 else np.zeros((1, 3))
         for P in np.atleast_2d(targets):
-            rel = centres - P
-            r = np.linalg.norm(rel, axis=1)
-            hit |= r <= self.clearance
-            A = P + self.clearance * rel / np.maximum(r, 1e-12)[:, None]
-            for (n, o), M in self.obstacles:
-                nw = np.broadcast_to(n @ M.rotation.T, (steps, *n.shape))
-                ow = np.broadcast_to(o + nw[0] @ M.translation, (steps, len(o)))
-                hit |= _hits(A, centres, nw, ow)
-            for g, (n, o) in self.links:
-                R, t = link_poses[g]
-                centre, radius = self.balls[g]
-                x = np.einsum("nij,j->ni", R, centre) + t  # the ball's centre per step
-                d = centres - A
-                w = np.clip(np.einsum("ni,ni->n", x - A, d) / np.einsum("ni,ni->n", d, d), 0.0, 1.0)
-                near = np.flatnonzero(np.linalg.norm(A + w[:, None] * d - x, axis=1) <= radius)
-                if near.size == 0:
-                    continue
-                nw = n @ R[near].transpose(0, 2, 1)  # the faces' normals in the world, per step
-                hit[near] |= _hits(A[near], centres[near], nw, o + (nw @ t[near][:, :, None])[..., 0])
+            r = np.linalg.norm(centres - P, axis=1)
+            hit |= r <= cut
+            for x in P + offsets:  # the line c -> x, from c to its point paired with P + cut u
+                A = centres + (1.0 - cut / np.maximum(r, 1e-12))[:, None] * (x - centres)
+                hit |= self._segments_hit(A, centres, link_poses)
+        return hit
+
+    def _segments_hit(self, A, centres, link_poses) -> np.ndarray:
+        """Per step, whether the segment ``A → centre`` meets an obstacle or a link."""
+        steps = len(A)
+        hit = np.zeros(steps, dtype=bool)
+        for (n, o), M in self.obstacles:
+            nw = np.broadcast_to(n @ M.rotation.T, (steps, *n.shape))
+            ow = np.broadcast_to(o + nw[0] @ M.translation, (steps, len(o)))
+            hit |= _hits(A, centres, nw, ow)
+        for g, (n, o) in self.links:
+            R, t = link_poses[g]
+            centre, radius = self.balls[g]
+            x = np.einsum("nij,j->ni", R, centre) + t  # the ball's centre per step
+            d = centres - A
+            w = np.clip(np.einsum("ni,ni->n", x - A, d) / np.einsum("ni,ni->n", d, d), 0.0, 1.0)
+            near = np.flatnonzero(np.linalg.norm(A + w[:, None] * d - x, axis=1) <= radius)
+            if near.size == 0:
+                continue
+            nw = n @ R[near].transpose(0, 2, 1)  # the faces' normals in the world, per step
+            hit[near] |= _hits(A[near], centres[near], nw, o + (nw @ t[near][:, :, None])[..., 0])
         return hit
 
 
@@ -217,6 +233,32 @@ def test_thin_bars_near_camera_and_target_are_never_missed(name, hand_eye_robots
             assert not result.visible, (name, i, np.flatnonzero(occluded)[:3])
             tally["caught"] += result.occluder is not None
     assert tally["certified"] >= 2 and tally["occluded"] >= 3, tally
+
+
+@pytest.mark.parametrize("name", ["ur5", "panda"])
+def test_balls_and_point_sets_behind_thin_bars_are_never_missed(name, hand_eye_robots):
+    """A ball's sight lines (12 to its surface and its centre, cast densely) and each point of a set."""
+    robot = hand_eye_robots[name]
+    rng = np.random.default_rng(31 if name == "ur5" else 32)
+    certified = occluded_cases = 0
+    for i in range(8):
+        q_a, q_b, P, obstacles = _bar_case(robot, rng, "any")
+        checker = VisibilityChecker(robot, WIDE, frame="camera", scene=_scene_with(robot, obstacles[:1]),
+                                    occlusion=True)
+        oracle = DenseRays(robot, "camera", obstacles[:1], checker.sight.excluded_links)
+        if i % 2:
+            radius = rng.uniform(0.005, 0.05)
+            result = checker.check(q_a, q_b, dvc_pin.Sphere(P, radius))
+            occluded = oracle.occluded(q_a, q_b, P, radius=radius)
+        else:
+            points = P + rng.normal(scale=0.03, size=(3, 3))
+            result = checker.check(q_a, q_b, points)
+            occluded = oracle.occluded(q_a, q_b, points)
+        certified += result.visible
+        occluded_cases += occluded.any()
+        if occluded.any():
+            assert not result.visible, (name, i)
+    assert certified >= 1 and occluded_cases >= 2, (certified, occluded_cases)
 
 
 @pytest.mark.parametrize("name", ["ur5", "panda"])
