@@ -295,6 +295,35 @@ def test_a_link_crossing_the_sight_line_is_never_missed(name, hand_eye_robots):
     assert certified >= 1 and occluded_cases >= 3, (certified, occluded_cases)
 
 
+@pytest.mark.parametrize("name", ["ur5", "panda", "irb6600"])
+def test_every_point_of_the_cut_sight_segment_travels_less_than_the_bound(name, hand_eye_robots, bin_scene):
+    """ℓ of a sight channel: the paired points' measured arc lengths vs the camera centre's bound."""
+    if name == "irb6600":
+        robot, frame = bin_scene.robot, bin_scene.camera_frame
+    else:
+        robot, frame = hand_eye_robots[name], "camera"
+    checker = VisibilityChecker(robot, WIDE, frame=frame, scene=_scene_with(robot, []), occlusion=True)
+    sight, (data, gdata) = checker.sight, checker._sight_data()
+    rng = np.random.default_rng(41)
+    lam = np.linspace(0.0, 1.0, 11)[:, None, None]
+    e = checker.sight_clearance
+    tested = 0
+    while tested < 12:
+        q_a, q_b = _short_segment(robot, rng, 10 ** rng.uniform(-2.0, 0.0))
+        s = np.linspace(0.0, 1.0, 2001)
+        c = np.array([robot.fk(q_a + si * (q_b - q_a), frame).translation for si in s])
+        P = c[1000] + rng.normal(scale=0.5, size=3)
+        r = np.linalg.norm(c - P, axis=1)
+        if r.min() <= 2 * e:
+            continue
+        u = (c - P) / r[:, None]
+        X = (1.0 - lam) * (P + e * u) + lam * c  # (λ, s, 3): the pairing of the derivation
+        arc = np.linalg.norm(np.diff(X, axis=1), axis=2).sum(axis=1)
+        L_c, _ = sight.travel(sight.sample(q_a, data, gdata), sight.sample(q_b, data, gdata), q_b - q_a)
+        assert arc.max() <= L_c * (1 + 1e-9) + 1e-12, (name, arc.max(), L_c)
+        tested += 1
+
+
 def _look_at(scene, position, rng):
     """A configuration whose camera sits at ``position`` and looks at the pick point."""
     P = scene.targets["pick"]

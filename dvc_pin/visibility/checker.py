@@ -86,7 +86,9 @@ class VisibilityChecker:
             target sits on is no occluder [m], ``>= 0``; default 0.01 m.
         sight_excluded_links: robot links (or geometry names) that are not occluders;
             default None: the camera's own body (every geometry on the camera frame's
-            joint, :func:`~dvc_pin.visibility.occlusion.default_excluded_links`).
+            joint, :func:`~dvc_pin.visibility.occlusion.default_excluded_links`). Links are
+            their meshes' convex hulls (sound, conservative): a hull that encloses the camera
+            hides everything (the IRB6600's ``link_4`` encloses its flange; exclude it).
         sight_radius: the radius of the sight capsule [m], ``>= 0`` (0: a ray).
 
     Raises:
