@@ -558,3 +558,22 @@ def test_binpick_certifies_the_line_of_sight(tmp_path, capsys):
     code = main([*common, "--occlusion", "--sight-exclude", "link_4", "--sight-exclude", "link_6"])
     out = capsys.readouterr().out
     assert code in (0, 1) and "line of sight certified too" in out and "link_4, link_6" in out
+
+
+def test_threads_share_an_occlusion_checker(bin_scene):
+    from concurrent.futures import ThreadPoolExecutor
+
+    q = bin_scene.configurations
+    checker = VisibilityChecker(bin_scene.robot, WIDE, frame=bin_scene.camera_frame, scene=bin_scene,
+                                occlusion=True, sight_excluded_links=BIN_EXCLUDED)
+    P = bin_scene.targets["pick"]
+    pairs = [(a, b) for a in ("start", "approach", "pick", "corner") for b in ("approach", "pick", "corner")
+             if a != b]
+
+    def run(pair):
+        r = checker.check(q[pair[0]], q[pair[1]], P)
+        return r.visible, r.evaluations, r.reason
+
+    serial = [run(p) for p in pairs]
+    with ThreadPoolExecutor(4) as pool:
+        assert list(pool.map(run, pairs)) == serial
