@@ -22,12 +22,13 @@ NOTEBOOKS = sorted((Path(__file__).parent.parent / "notebooks").glob("*.ipynb"))
 KERNEL = "dvc_pin_tests"
 
 
-def test_the_three_notebooks_exist():
+def test_the_four_notebooks_exist():
     names = [p.name for p in NOTEBOOKS]
     assert names == [
         "01_dynamic_visibility.ipynb",
         "02_bin_picking_prm.ipynb",
         "03_your_robot.ipynb",
+        "04_occlusion.ipynb",
     ], names
 
 
