@@ -81,7 +81,7 @@ def sampled(checker, q_a, q_b, P, n):
 
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--segments", type=int, default=40)
+    parser.add_argument("--segments", type=int, default=24)
     parser.add_argument("--seed", type=int, default=0)
     args = parser.parse_args(argv)
     scene = load_scene("bin_picking")
