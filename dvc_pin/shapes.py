@@ -53,7 +53,10 @@ __all__ = [
 KINDS = ("box", "sphere", "capsule", "cylinder", "cone", "ellipsoid", "halfspace", "convex", "mesh")
 
 _ORTHONORMAL_TOL = 1e-9  # |RᵀR - I| allowed in a placement's rotation (rounding, not scaling)
-_PLANAR_TOL = 1e-9  # relative size of the smallest principal extent of a solid's points
+# A solid's thinnest principal extent, relative to its largest. coal's qhull (run when a
+# mesh is replaced by its hull) crashes the interpreter on points flatter than about
+# 3e-8 to 1e-7 of their extent (measured on random slabs); 1e-6 leaves a margin.
+_SOLID_TOL = 1e-6
 
 
 def shape_kind(geometry: Any) -> str:
@@ -96,16 +99,26 @@ def _convex_points(geometry: Any) -> np.ndarray:
 def spans_3d(points: np.ndarray) -> bool:
     """True when ``points`` are not all on one plane (a solid's hull has volume).
 
-    The smallest singular value of the centred points must exceed ``1e-9`` times the
-    largest: coplanar, collinear or coincident points have no 3D convex hull (qhull
-    fails on them, in coal's case by crashing the interpreter).
+    The smallest singular value of the centred points must exceed ``1e-6`` times the
+    largest, and scipy's qhull (which raises where coal's crashes) must find a hull of
+    positive volume: coplanar, collinear or coincident points, or a slab thinner than
+    that, have no usable 3D convex hull (qhull fails on them, in coal's case by crashing
+    the interpreter).
     """
     pts = np.asarray(points, dtype=float).reshape(-1, 3)
     if len(pts) < 4 or not np.all(np.isfinite(pts)):
         return False
     centred = pts - pts.mean(axis=0)
     sv = np.linalg.svd(centred, compute_uv=False)
-    return bool(sv[0] > 0.0 and sv[2] > _PLANAR_TOL * sv[0])
+    if not (sv[0] > 0.0 and sv[2] > _SOLID_TOL * sv[0]):
+        return False
+    from scipy.spatial import ConvexHull, QhullError
+
+    try:
+        volume = ConvexHull(centred, qhull_options="Qt").volume
+    except (QhullError, ValueError):
+        return False
+    return bool(np.isfinite(volume) and volume > 0.0)
 
 
 def check_shape(geometry: Any, where: str, *, as_convex: bool = False) -> str:
@@ -159,7 +172,8 @@ def check_shape(geometry: Any, where: str, *, as_convex: bool = False) -> str:
         if not spans_3d(points):
             raise GeometryError(
                 f"{where}: the convex polytope's {len(points)} points are not finite or lie on "
-                "one plane; a convex solid needs at least 4 finite points spanning 3D"
+                "one plane (thinner than 1e-6 of their extent); a convex solid needs at least 4 "
+                "finite points spanning 3D"
             )
     else:  # mesh
         n_vertices, n_tris = int(geometry.num_vertices), int(geometry.num_tris)
@@ -172,7 +186,8 @@ def check_shape(geometry: Any, where: str, *, as_convex: bool = False) -> str:
         if as_convex and not spans_3d(vertices):
             raise GeometryError(
                 f"{where}: the mesh's vertices lie on one plane (or a line, or a point, e.g. a "
-                "zero scale), so it has no convex hull; use a solid mesh, or keep it as a "
+                "zero scale; or a slab thinner than 1e-6 of its size), so it has no convex "
+                "hull; use a solid mesh, or keep it as a "
                 "surface (convex_hulls=False, or 'as: bvh' in a scene)"
             )
     return kind

@@ -6,9 +6,28 @@ robot: irb6600
 base: {xyz: [0, 0, 0], rpy: [0, 0, 0]}
 
 # The paper's camera: its frame coincides with the end-effector's (tool0), optical axis
-# = +z of tool0. The 10 cm tool lies along that axis.
-camera: {name: camera, parent: tool0, xyz: [0, 0, 0], rpy: [0, 0, 0]}
-tool: {name: tool, parent: camera, xyz: [0, 0, 0.10], rpy: [0, 0, 0]}
+# = +z of tool0. The 10 cm tool lies along that axis; its frame is at the tool's tip.
+# Both are part of the robot: the camera's housing (an 8 x 8 x 5 cm box on the flange
+# face) and the tool's shaft (a 3 cm-diameter cylinder from the flange to the tip) are
+# collision geometry fixed to their frames (placements relative to the frame).
+camera:
+  name: camera
+  parent: tool0
+  xyz: [0, 0, 0]
+  rpy: [0, 0, 0]
+  geometry:
+    - {name: housing, box: {size: [0.08, 0.08, 0.05]}, xyz: [0, 0, 0.025], color: [0.1, 0.1, 0.1, 1.0]}
+tool:
+  name: tool
+  parent: camera
+  xyz: [0, 0, 0.10]
+  rpy: [0, 0, 0]
+  geometry:
+    - {name: shaft, cylinder: {radius: 0.015, length: 0.10}, xyz: [0, 0, -0.05], color: [0.7, 0.7, 0.7, 1.0]}
+
+# The pick command (Scene.pick_pose) stops the tool's tip 2 cm above the target point,
+# pointing down: the tool never touches what it picks, a gripper closes the gap.
+pick: {approach: 0.02}
 
 targets:
   pick: [1.80, 0.10, 0.15]          # a part on the bin's floor, 12 cm above its inside bottom

@@ -76,8 +76,10 @@ from dvc_pin.collision.pair_travel import PairTravel
 from dvc_pin.collision.pairs import RobotGeometries, collision_pairs, srdf_disabled_pairs
 from dvc_pin.collision.provider import CollisionProvider
 from dvc_pin.collision.results import CollisionResult, CollisionWitness
-from dvc_pin.errors import BadParameterError
+from dvc_pin.errors import BadParameterError, GeometryError
 from dvc_pin.kinematics import Robot
+from dvc_pin.scene.model import Obstacle, check_obstacle_geometry
+from dvc_pin.shapes import check_placement, check_shape
 
 __all__ = ["CollisionChecker"]
 
@@ -174,13 +176,20 @@ class CollisionChecker:
         self.model = model = robot.model
         gm = robot.collision_model.copy()
         self.n_robot_geometries = n_robot = gm.ngeoms
+        for g in gm.geometryObjects:  # before qhull sees a mesh: a flat one crashes it
+            where = f"{robot.name}'s collision geometry {g.name!r}"
+            check_shape(g.geometry, where, as_convex=self.convex_hulls)
+            check_placement(g.placement, where)
         if self.convex_hulls:
             for g in gm.geometryObjects:
                 if isinstance(g.geometry, coal.BVHModelBase):
                     g.geometry.buildConvexHull(True, "Qt")
                     g.geometry = g.geometry.convex
         obstacles = tuple(self.scene.obstacles) if self.scene is not None else ()
-        for obstacle in obstacles:
+        for obstacle in obstacles:  # again: a coal shape can be edited after it was checked
+            if not isinstance(obstacle, Obstacle):
+                raise GeometryError(f"scene obstacles must be Obstacle objects, got {type(obstacle).__name__}")
+            check_obstacle_geometry(obstacle.name, obstacle.kind, obstacle.geometry, obstacle.placement)
             go = pin.GeometryObject(obstacle.name, 0, 0, obstacle.placement, obstacle.geometry)
             gm.addGeometryObject(go)
         disabled = srdf_disabled_pairs(self.srdf, robot.srdf_path) if self.self_collision else set()

@@ -7,7 +7,13 @@ the bad key and its line) and returns a :class:`Scene`. Example, every key shown
     robot: irb6600               # a name load_robot knows, or a URDF path (relative to this file)
     base: {xyz: [0, 0, 0], rpy: [0, 0, 0]}      # T_world_base, optional (identity)
     camera: {name: camera, parent: tool0, xyz: [0, 0, 0], rpy: [0, 0, 0]}
-    tool: {name: tool, parent: camera, xyz: [0, 0, 0.1], rpy: [0, 0, 0]}
+    tool:                        # geometry: shapes fixed to the frame (also under camera)
+      name: tool
+      parent: camera
+      xyz: [0, 0, 0.1]
+      geometry:
+        - {name: shaft, cylinder: {radius: 0.015, length: 0.1}, xyz: [0, 0, -0.05]}
+    pick: {approach: 0.02}       # Scene.pick_pose stops the tool this far above a target [m]
     targets:                     # named points, world frame [m]
       pick: [1.8, 0.1, 0.15]
     sampling_volume: {lower: [1.1, -0.7, 0.2], upper: [2.5, 0.7, 1.6]}  # tool positions, world
@@ -49,6 +55,14 @@ Conventions:
   its convex hull: a solid that encloses the mesh, so checking against it is
   conservative and coal's GJK on it is fast. ``as: bvh`` keeps the triangles: a
   *surface*, which something wholly inside it does not touch.
+- A ``geometry`` list under ``camera`` or ``tool`` fixes shapes (box, cylinder,
+  capsule, sphere, mesh; ``xyz``/``rpy`` relative to that frame) to the robot: they
+  become collision geometries ``<frame>/<name>`` on the frame's parent joint
+  (:mod:`dvc_pin.scene.attached`), checked against the obstacles and, with
+  self-collision, against the links that are not on the same or an adjacent body.
+- ``pick.approach`` [m, >= 0, default 0]: :meth:`Scene.pick_pose` puts the tool frame
+  this far above the target (along world +z), so a tool that has geometry stops short
+  of the surface the target lies on instead of being driven into it.
 - The camera and the tool become frames of ``scene.robot``. Without a ``camera`` key
   the camera frame is ``tool0`` itself (the paper's camera); without ``tool`` there is
   no tool frame (``tool_frame`` is the camera frame).
@@ -67,12 +81,15 @@ from dvc_pin._resources import data_dir
 from dvc_pin.errors import DvcPinError, SceneError
 from dvc_pin.kinematics import Robot, load_robot
 from dvc_pin.scene._yaml import Reader
+from dvc_pin.scene.attached import attach_geometry, read_attached
 from dvc_pin.scene.model import Obstacle, SamplingVolume, Scene
 from dvc_pin.scene.shapes import read_obstacle
 
 __all__ = ["known_scenes", "load_scene"]
 
-_TOP_KEYS = ("name", "base", "camera", "tool", "targets", "sampling_volume", "configurations", "obstacles")
+_TOP_KEYS = (
+    "name", "base", "camera", "tool", "pick", "targets", "sampling_volume", "configurations", "obstacles",
+)
 
 
 def known_scenes() -> list[str]:
@@ -99,10 +116,15 @@ def load_scene(name_or_path: str | Path) -> Scene:
         place_base(robot, base)
     camera_frame = "tool0" if robot.model.existFrame("tool0") else robot.frame_names[-1]
     if "camera" in top:
-        camera_frame = add_frame(reader, robot, top["camera"][1], "camera", "camera", camera_frame)
+        camera_frame = add_frame(reader, robot, top["camera"][1], "camera", "camera", camera_frame,
+                                 path.parent)
     tool_frame = camera_frame
     if "tool" in top:
-        tool_frame = add_frame(reader, robot, top["tool"][1], "tool", "tool", camera_frame)
+        tool_frame = add_frame(reader, robot, top["tool"][1], "tool", "tool", camera_frame, path.parent)
+    approach = 0.0
+    if "pick" in top:
+        pick = reader.mapping(top["pick"][1], "pick", required=("approach",))
+        approach = reader.number(pick["approach"][1], "pick.approach", nonnegative=True)
 
     targets: dict[str, np.ndarray] = {}
     if "targets" in top:
@@ -129,6 +151,7 @@ def load_scene(name_or_path: str | Path) -> Scene:
         configurations=configurations,
         base_placement=base,
         checksum=digest.hexdigest(),
+        pick_approach=approach,
     )
 
 
@@ -178,9 +201,15 @@ def place_base(robot: Robot, T_world_base: pin.SE3) -> None:
 
 
 def add_frame(
-    reader: Reader, robot: Robot, node: yaml.Node, key: str, default_name: str, default_parent: str
+    reader: Reader,
+    robot: Robot,
+    node: yaml.Node,
+    key: str,
+    default_name: str,
+    default_parent: str,
+    base_dir: Path | None = None,
 ) -> str:
-    """Add the camera or tool frame; naming an existing frame with no offset reuses it.
+    """Add the camera or tool frame and its geometry; naming an existing frame with no offset reuses it.
 
     Args:
         reader: the file's reader.
@@ -189,11 +218,13 @@ def add_frame(
         key: ``"camera"`` or ``"tool"`` (named in errors).
         default_name: the frame's name when the entry gives none.
         default_parent: its parent frame when the entry gives none.
+        base_dir: the folder relative mesh files of its ``geometry`` are found from
+            (:mod:`dvc_pin.scene.attached`).
 
     Returns:
         The frame's name.
     """
-    keys = reader.mapping(node, key, optional=("name", "parent", "xyz", "rpy"))
+    keys = reader.mapping(node, key, optional=("name", "parent", "xyz", "rpy", "geometry"))
     name = reader.string(keys["name"][1], f"{key}.name") if "name" in keys else default_name
     parent = reader.string(keys["parent"][1], f"{key}.parent") if "parent" in keys else default_parent
     if not robot.model.existFrame(parent):
@@ -205,8 +236,15 @@ def add_frame(
     if robot.model.existFrame(name):
         if "xyz" in keys or "rpy" in keys or "parent" in keys:
             raise reader.error(node, f"{key}.name: the robot already has a frame {name!r}")
-        return name
-    robot.add_frame(name, parent, placement)
+    else:
+        robot.add_frame(name, parent, placement)
+    if "geometry" in keys:
+        items = read_attached(reader, keys["geometry"][1], key, base_dir or Path.cwd())
+        for item_name, T_frame_geometry, geometry, color in items:
+            try:
+                attach_geometry(robot, name, f"{name}/{item_name}", T_frame_geometry, geometry, color)
+            except DvcPinError as exc:
+                raise reader.error(keys["geometry"][1], f"{key}.geometry: {exc}") from None
     return name
 
 

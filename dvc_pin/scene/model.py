@@ -13,10 +13,11 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
-from dvc_pin.errors import SceneError
+from dvc_pin.errors import GeometryError, SceneError
 from dvc_pin.kinematics import Robot
+from dvc_pin.shapes import check_placement, check_shape
 
-__all__ = ["DEFAULT_COLOR", "KINDS", "Obstacle", "SamplingVolume", "Scene"]
+__all__ = ["DEFAULT_COLOR", "KINDS", "Obstacle", "SamplingVolume", "Scene", "check_obstacle_geometry"]
 
 KINDS = ("box", "cylinder", "capsule", "sphere", "halfspace", "mesh")
 DEFAULT_COLOR = (0.55, 0.55, 0.6, 1.0)
@@ -45,8 +46,38 @@ class Obstacle:
     color: tuple[float, float, float, float] = DEFAULT_COLOR
 
     def __post_init__(self) -> None:
+        if not isinstance(self.name, str) or not self.name:
+            raise SceneError(f"an obstacle's name must be a non-empty string, got {self.name!r}")
         if self.kind not in KINDS:
             raise SceneError(f"obstacle {self.name!r}: kind {self.kind!r} is not one of {KINDS}")
+        check_obstacle_geometry(self.name, self.kind, self.geometry, self.placement)
+
+
+# The coal shape kinds (dvc_pin.shapes.shape_kind) each obstacle kind may hold.
+_SHAPES_OF_KIND = {
+    "box": ("box",), "cylinder": ("cylinder",), "capsule": ("capsule",), "sphere": ("sphere",),
+    "halfspace": ("halfspace",), "mesh": ("convex", "mesh"),
+}
+
+
+def check_obstacle_geometry(name: str, kind: str, geometry: Any, placement: Any) -> None:
+    """Refuse an obstacle whose shape or pose cannot give true distances.
+
+    The shape must be a coal geometry of the obstacle's kind with positive, finite sizes
+    (a convex polytope spanning 3D, a mesh with finite vertices), and the placement a
+    rigid motion (:func:`dvc_pin.shapes.check_shape`, :func:`dvc_pin.shapes.check_placement`).
+
+    Raises:
+        GeometryError: naming the obstacle and what is allowed.
+    """
+    where = f"obstacle {name!r}"
+    found = check_shape(geometry, where)
+    if found not in _SHAPES_OF_KIND[kind]:
+        raise GeometryError(
+            f"{where}: a {kind} obstacle needs a coal {' or '.join(_SHAPES_OF_KIND[kind])} "
+            f"shape, got a {found} ({type(geometry).__name__})"
+        )
+    check_placement(placement, f"{where}: its placement T_world_obstacle")
 
 
 @dataclass(frozen=True)
@@ -93,6 +124,8 @@ class Scene:
         configurations: name -> joint configuration (nq,).
         base_placement: ``T_world_base``.
         checksum: sha256 of the file's content and the robot's URDF.
+        pick_approach: how far above a target :meth:`pick_pose` stops the tool [m] (the
+            file's ``pick.approach``).
     """
 
     name: str
@@ -106,16 +139,28 @@ class Scene:
     configurations: dict[str, np.ndarray] = field(default_factory=dict)
     base_placement: pin.SE3 = field(default_factory=pin.SE3.Identity)
     checksum: str = ""
+    pick_approach: float = 0.0
+
+    def __post_init__(self) -> None:
+        approach = self.pick_approach
+        if isinstance(approach, bool) or not isinstance(approach, (int, float)) or not (
+            np.isfinite(approach) and approach >= 0.0
+        ):
+            raise SceneError(f"pick_approach must be a finite distance >= 0 [m], got {approach!r}")
+        object.__setattr__(self, "pick_approach", float(approach))
 
     def pick_pose(self, target: Any) -> pin.SE3:
-        """The pick command for ``target``: the tool frame on the point, pointing straight down.
+        """The pick command for ``target``: the tool frame above the point, pointing straight down.
 
         ``T_world_tool`` with the tool's z (the camera's optical axis, in the bundled cell)
-        along world -z and its x along world -x, as in the scene's ``start``; solve it for
-        the joints with :func:`~dvc_pin.kinematics.solve_ik` on :attr:`tool_frame`.
+        along world -z and its x along world -x, as in the scene's ``start``, its origin
+        :attr:`pick_approach` above the target (``target + approach · ẑ_world``): the tool's
+        tip stops short of the surface by that distance, where a gripper or a suction cup
+        would close the gap. Solve it for the joints with
+        :func:`~dvc_pin.kinematics.solve_ik` on :attr:`tool_frame`.
         """
         point = np.asarray(target, dtype=float).reshape(3)
-        return pin.SE3(np.diag([-1.0, 1.0, -1.0]), point)
+        return pin.SE3(np.diag([-1.0, 1.0, -1.0]), point + np.array([0.0, 0.0, self.pick_approach]))
 
     def obstacle(self, name: str) -> Obstacle:
         """The obstacle called ``name``.

@@ -17,9 +17,10 @@ import numpy as np
 import pinocchio as pin
 import yaml
 
-from dvc_pin.errors import SceneError
+from dvc_pin.errors import GeometryError, SceneError
 from dvc_pin.scene._yaml import Reader
 from dvc_pin.scene.model import DEFAULT_COLOR, KINDS, Obstacle
+from dvc_pin.shapes import spans_3d
 
 __all__ = ["SHAPE_KEYS", "bin_parts", "mesh_geometry", "read_obstacle"]
 
@@ -32,27 +33,50 @@ ShapeReader = Callable[[Reader, yaml.Node, str, Path], tuple[dict[str, Any], Any
 def mesh_geometry(path: Path, scale: np.ndarray, as_: str) -> Any:
     """The coal geometry of a mesh file: its convex hull (``as_="convex"``) or its triangles (``"bvh"``).
 
+    The vertices are checked before coal sees them: finite (a NaN vertex would be dropped
+    by trimesh's processing or poison every distance), and, for a hull, spanning 3D
+    (:func:`dvc_pin.shapes.spans_3d`): trimesh's hull "joggles" flat input into a sliver
+    whose hull coal's qhull then fails on by crashing the interpreter.
+
     Args:
         path: the file (any format trimesh reads).
-        scale: ``(3,)`` factors applied to the vertices.
+        scale: ``(3,)`` factors applied to the vertices, each positive.
         as_: ``"convex"`` or ``"bvh"``.
 
     Raises:
         SceneError: the file cannot be read or has no triangles.
+        GeometryError: a zero or non-finite scale, non-finite vertices, a hull of flat
+            (or collinear, or coincident) vertices, or a surface of zero area.
     """
     import trimesh
 
+    scale = np.asarray(scale, dtype=float).reshape(3)
+    if not (np.all(np.isfinite(scale)) and np.all(scale > 0.0)):
+        raise GeometryError(f"mesh {path}: the scale must be positive and finite, got {scale.tolist()}")
     try:
-        mesh = trimesh.load(str(path), force="mesh")
+        mesh = trimesh.load(str(path), force="mesh", process=False)
     except Exception as exc:  # trimesh raises many kinds on bad files
         raise SceneError(f"cannot read mesh {path}: {exc}") from None
     if not isinstance(mesh, trimesh.Trimesh) or len(mesh.faces) == 0:
         raise SceneError(f"mesh {path} has no triangles")
     vertices = np.asarray(mesh.vertices, dtype=float) * scale
     faces = np.asarray(mesh.faces, dtype=int)
+    if not np.all(np.isfinite(vertices)):
+        raise GeometryError(f"mesh {path}: {int(np.sum(~np.isfinite(vertices).all(axis=1)))} vertices "
+                            "are not finite (NaN or infinite); every vertex must be a finite point")
     if as_ == "convex":
+        if not spans_3d(vertices):
+            raise GeometryError(
+                f"mesh {path}: its vertices lie on one plane (or a line, or a point; or a slab "
+                "thinner than 1e-6 of its size), so it has no convex hull to use 'as: convex'; "
+                "give a solid mesh, or use 'as: bvh' to keep it as a surface"
+            )
         hull = trimesh.Trimesh(vertices, faces, process=False).convex_hull
         vertices, faces = np.asarray(hull.vertices, dtype=float), np.asarray(hull.faces, dtype=int)
+        if not (hull.volume > 0.0 and spans_3d(vertices)):
+            raise GeometryError(f"mesh {path}: its convex hull has no volume; give a solid mesh")
+    elif not mesh.area > 0.0:
+        raise GeometryError(f"mesh {path}: every triangle has zero area; give a surface with area")
     bvh = coal.BVHModelOBBRSS()
     bvh.beginModel(len(faces), len(vertices))
     bvh.addVertices(vertices)
@@ -191,8 +215,8 @@ def _read_mesh(reader: Reader, node: yaml.Node, w: str, base_dir: Path) -> tuple
         raise reader.error(p["as"][1], f"{w}.as must be 'convex' or 'bvh', got {as_!r}")
     try:
         geometry = mesh_geometry(file, scale, as_)
-    except SceneError as exc:
-        raise reader.error(p["file"][1], str(exc)) from None
+    except (SceneError, GeometryError) as exc:
+        raise reader.error(p["file"][1], f"{w}: {exc}") from None
     return {"file": str(file), "scale": tuple(scale), "as": as_}, geometry
 
 
@@ -214,3 +238,10 @@ _SHAPE_READERS: dict[str, ShapeReader] = {
     "halfspace": _read_halfspace,
     "mesh": _read_mesh,
 }
+
+
+def read_shape(
+    reader: Reader, node: yaml.Node, kind: str, where: str, base_dir: Path
+) -> tuple[dict[str, Any], Any]:
+    """The parameters and coal geometry of one shape entry ``kind: {...}`` (not a ``bin``)."""
+    return _SHAPE_READERS[kind](reader, node, where, base_dir)
