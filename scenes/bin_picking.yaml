@@ -17,6 +17,11 @@ camera:
   rpy: [0, 0, 0]
   geometry:
     - {name: housing, box: {size: [0.08, 0.08, 0.05]}, xyz: [0, 0, 0.025], color: [0.1, 0.1, 0.1, 1.0]}
+  # The forearm's collision cylinder (radius 0.235 m up to 0.144 m past the wrist centre)
+  # encloses the wrist fork the flange turns in, so the model's flange, housing and shaft
+  # overlap it whenever the wrist bends (flange: the SRDF's link_4/link_6 pair; see
+  # robots/irb6600/README.md). Their contact with link_4 is allowed, not checked.
+  touch_links: [link_4]
 tool:
   name: tool
   parent: camera
@@ -24,6 +29,7 @@ tool:
   rpy: [0, 0, 0]
   geometry:
     - {name: shaft, cylinder: {radius: 0.015, length: 0.10}, xyz: [0, 0, -0.05], color: [0.7, 0.7, 0.7, 1.0]}
+  touch_links: [link_4]
 
 # The pick command (Scene.pick_pose) stops the tool's tip 2 cm above the target point,
 # pointing down: the tool never touches what it picks, a gripper closes the gap.
@@ -41,8 +47,9 @@ configurations:
   start: [0.00000, 0.30747, -0.04377, 0.00000, 1.30709, 0.00000]
   # tool 0.5 m above the pick point, pointing down
   approach: [0.05550, 0.57441, 0.28282, 0.00000, 0.71357, 0.05550]
-  # the tool's tip on the pick point (tool0 10 cm above it), inside the bin
-  pick: [0.05550, 0.92500, 0.25058, 0.00000, 0.39521, 0.05550]
+  # the pick command solved by IK: the tool's tip pick.approach (2 cm) above the pick
+  # point, tool0 12 cm above it, inside the bin
+  pick: [0.05550, 0.90933, 0.25573, 0.00000, 0.40573, 0.05550]
   # tool0 low in the bin, towards its near (-x, -y) corner (10 cm from the near wall)
   corner: [-0.12062, 0.77492, 0.43541, 0.00000, 0.36047, -0.12062]
 

@@ -233,14 +233,20 @@ def test_bin_picking_is_the_paper_cell(bin_scene):
     assert p_cam[2] > 0
     x_i, y_i = -500 * p_cam[0] / p_cam[2], -500 * p_cam[1] / p_cam[2]
     assert abs(x_i) < 320 and abs(y_i) < 240
-    # the pick configuration puts the tool's tip on the pick point, inside the bin
-    tip = robot.fk(scene.configurations["pick"], scene.tool_frame).translation
-    np.testing.assert_allclose(tip, scene.targets["pick"], atol=1e-4)
+    # the pick configuration solves the pick command: the tool's tip pick.approach (2 cm)
+    # above the pick point, pointing down, inside the bin
+    assert scene.pick_approach == 0.02
+    pose = robot.fk(scene.configurations["pick"], scene.tool_frame)
+    np.testing.assert_allclose(pose.translation, scene.targets["pick"] + [0, 0, 0.02], atol=1e-4)
+    assert pose.isApprox(scene.pick_pose(scene.targets["pick"]), 1e-4)
+    tip = pose.translation
     inner = scene.obstacle("bin/wall_x-").placement.translation[0]
     assert inner < tip[0]
-    checker = CollisionChecker(robot, scene)
+    checker = CollisionChecker(robot, scene)  # self-collision on, with the tool and camera geometry
+    assert checker.self_collision
     for name, q in scene.configurations.items():
         assert checker.is_valid(q), name
+        assert checker.clearance(q)[0] > 0.05, name
     assert scene.sampling_volume.contains(robot.fk(q, scene.tool_frame).translation)
 
 
@@ -303,3 +309,137 @@ def test_mesh_formats(tmp_path, suffix):
     crate = load_scene(tmp_path / "scene.yaml").obstacle("crate")
     points = np.array(crate.geometry.points())
     np.testing.assert_allclose(points.max(0) - points.min(0), [0.1, 0.2, 0.3], atol=1e-9)
+
+
+# ------------------------------------------------------- geometry that cannot be right
+@pytest.mark.parametrize(
+    ("geometry", "placement", "pattern"),
+    [
+        (None, pin.SE3.Identity(), "obstacle 'x' has no geometry"),
+        (coal.Box(-1.0, 1.0, 1.0), pin.SE3.Identity(), r"obstacle 'x': the box's half sides must be positive"),
+        (coal.Box(0.0, 1.0, 1.0), pin.SE3.Identity(), "must be positive"),
+        (coal.Box(np.nan, 1.0, 1.0), pin.SE3.Identity(), "must be positive and finite"),
+        (coal.Box(1.0, 1.0, 1.0), pin.SE3(100 * np.eye(3), np.zeros(3)), "not a rotation"),
+        (coal.Box(1.0, 1.0, 1.0), pin.SE3(np.diag([1.0, 1.0, -1.0]), np.zeros(3)), "determinant"),
+        (coal.Box(1.0, 1.0, 1.0), pin.SE3(np.eye(3), np.array([np.nan, 0, 0])), "not finite"),
+        (coal.Sphere(1.0), pin.SE3.Identity(), "a box obstacle needs a coal box"),
+    ],
+    ids=["none", "negative", "zero", "nan", "scaled", "mirrored", "nan-pose", "wrong-kind"],
+)
+def test_obstacles_in_code_refuse_bad_geometry(geometry, placement, pattern):
+    from dvc_pin.errors import GeometryError
+    from dvc_pin.scene import Obstacle
+
+    with pytest.raises(GeometryError, match=pattern):
+        Obstacle("x", "box", {}, placement, geometry)
+
+
+@pytest.mark.parametrize(
+    ("kind", "geometry", "pattern"),
+    [
+        ("sphere", coal.Sphere(-0.1), "radius must be positive"),
+        ("cylinder", coal.Cylinder(0.1, -1.0), "half length must be positive"),
+        ("capsule", coal.Capsule(0.0, 1.0), "radius must be positive"),
+    ],
+)
+def test_round_obstacles_in_code_refuse_non_positive_sizes(kind, geometry, pattern):
+    from dvc_pin.errors import GeometryError
+    from dvc_pin.scene import Obstacle
+
+    with pytest.raises(GeometryError, match=pattern):
+        Obstacle("x", kind, {}, pin.SE3.Identity(), geometry)
+
+
+_FLAT = "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nf 1 2 3\nf 2 4 3\n"
+_TETRA = "v 0 0 0\nv 1 0 0\nv 0 1 0\nv {x} 0 1\nf 1 3 2\nf 1 2 4\nf 1 4 3\nf 2 3 4\n"
+
+
+@pytest.mark.parametrize(
+    ("obj", "mesh", "pattern"),
+    [
+        (_FLAT, "{file: m.obj}", r":3: obstacle 'm'.mesh: mesh .*m.obj: its vertices lie on one plane.*as: bvh"),
+        (_TETRA.format(x="nan"), "{file: m.obj, as: bvh}", r"obstacle 'm'.mesh: .*not finite"),
+        (_TETRA.format(x="nan"), "{file: m.obj}", r"obstacle 'm'.mesh: .*not finite"),
+        (_TETRA.format(x=0), "{file: m.obj, scale: 0}", r"scale must be positive"),
+        (_TETRA.format(x=0), "{file: m.obj, scale: [1, 0, 1]}", r"scale\[1\] must be positive"),
+        ("v 0 0 0\nv 1 0 0\nv 2 0 0\nf 1 2 3\n", "{file: m.obj, as: bvh}", r"zero area"),
+    ],
+    ids=["flat-as-convex", "nan-bvh", "nan-convex", "zero-scale", "zero-scale-axis", "no-area"],
+)
+def test_degenerate_mesh_files_are_refused(tmp_path, obj, mesh, pattern):
+    (tmp_path / "m.obj").write_text(obj)
+    path = tmp_path / "scene.yaml"
+    path.write_text(f"robot: irb6600\nobstacles:\n  - {{name: m, mesh: {mesh}}}\n")
+    with pytest.raises(SceneError, match=pattern):
+        load_scene(path)
+
+
+def test_a_flat_mesh_is_a_surface_as_bvh(tmp_path):
+    (tmp_path / "m.obj").write_text(_FLAT)
+    path = tmp_path / "scene.yaml"
+    path.write_text("robot: irb6600\nobstacles:\n  - {name: m, mesh: {file: m.obj, as: bvh}, xyz: [1.5, 0, 1]}\n")
+    scene = load_scene(path)
+    assert isinstance(scene.obstacle("m").geometry, coal.BVHModelBase)
+    assert CollisionChecker(scene.robot, scene).clearance(np.zeros(6))[0] > 0
+
+
+# ------------------------------------------------------------ the tool is the robot's
+def test_bin_picking_tool_and_camera_have_geometry_on_their_frames(bin_scene):
+    robot = bin_scene.robot
+    names = [g.name for g in robot.collision_model.geometryObjects]
+    assert "tool/shaft" in names and "camera/housing" in names
+    q = bin_scene.configurations["corner"]
+    data, gdata = robot.model.createData(), pin.GeometryData(robot.collision_model)
+    pin.framesForwardKinematics(robot.model, data, q)
+    pin.updateGeometryPlacements(robot.model, data, robot.collision_model, gdata)
+    shaft = gdata.oMg[robot.collision_model.getGeometryId("tool/shaft")]
+    expected = robot.fk(q, "tool") * pin.SE3(np.eye(3), np.array([0, 0, -0.05]))
+    assert shaft.isApprox(expected, 1e-10)
+    housing = gdata.oMg[robot.collision_model.getGeometryId("camera/housing")]
+    assert housing.isApprox(robot.fk(q, "camera") * pin.SE3(np.eye(3), np.array([0, 0, 0.025])), 1e-10)
+    shape = robot.collision_model.geometryObjects[names.index("tool/shaft")].geometry
+    assert isinstance(shape, coal.Cylinder) and shape.radius == pytest.approx(0.015)
+    assert bin_scene.allowed_contacts == {frozenset(("tool", "link_4")), frozenset(("camera", "link_4"))}
+
+
+def test_the_tool_touching_the_bin_floor_is_a_collision(bin_scene):
+    from dvc_pin import solve_ik
+
+    robot = bin_scene.robot
+    floor_top = bin_scene.obstacle("bin/floor").placement.translation[2] + 0.015  # 0.03 m
+    tip = np.array([*bin_scene.targets["pick"][:2], floor_top - 0.01])  # 1 cm into the floor
+    down = pin.SE3(bin_scene.pick_pose(tip).rotation, tip)
+    q_down = solve_ik(robot, bin_scene.tool_frame, down, bin_scene.configurations["pick"],
+                      restarts=10, seed=0).q
+    checker = CollisionChecker(robot, bin_scene)
+    assert checker.in_collision(q_down) and not checker.is_valid(q_down)
+    distance, pair = checker.clearance(q_down)
+    assert distance < 0 and pair == ("tool/shaft", "bin/floor")
+    result = checker.check(bin_scene.configurations["pick"], q_down)
+    assert not result.collision_free and result.witness.pair == ("tool/shaft", "bin/floor")
+    # the scene's own pick motion, from above down to the pick configuration, is free
+    assert checker.check(bin_scene.configurations["approach"], bin_scene.configurations["pick"]).collision_free
+
+
+@pytest.mark.parametrize(
+    ("tool", "pattern"),
+    [
+        ("{geometry: [{halfspace: {normal: [0, 0, 1]}}]}", r"tool.geometry\[0\]: unknown key 'halfspace'"),
+        ("{geometry: [{cylinder: {radius: -0.01, length: 0.1}}]}", r"radius must be positive"),
+        ("{geometry: [{box: {size: [0.1, 0.1, 0.1]}, sphere: {radius: 1}}]}", r"exactly one shape key"),
+        ("{geometry: {box: {size: [1, 1, 1]}}}", r"tool.geometry must be a list"),
+        ("{touch_links: [link_9]}", r"tool.touch_links: the robot has no link 'link_9'"),
+    ],
+)
+def test_bad_tool_geometry_is_refused(tmp_path, tool, pattern):
+    path = tmp_path / "scene.yaml"
+    path.write_text(f"robot: irb6600\ntool: {tool}\n")
+    with pytest.raises(SceneError, match=pattern):
+        load_scene(path)
+
+
+def test_pick_approach_must_be_a_distance(tmp_path):
+    path = tmp_path / "scene.yaml"
+    path.write_text("robot: irb6600\npick: {approach: -0.02}\n")
+    with pytest.raises(SceneError, match="pick.approach must not be negative"):
+        load_scene(path)

@@ -28,7 +28,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("scene", help="scene name (e.g. bin_picking) or YAML file")
     parser.add_argument("q_a", help="start: a named configuration, a JSON list or a comma list")
     parser.add_argument("q_b", help="end: a named configuration, a JSON list or a comma list")
-    parser.add_argument("--self-collision", action="store_true", help="also check robot self pairs")
+    group = parser.add_mutually_exclusive_group()
+    group.add_argument("--self-collision", dest="self_collision", action="store_true", default=True,
+                       help="also check robot self pairs (the default; SRDF pairs and adjacent links skipped)")
+    group.add_argument("--no-self-collision", dest="self_collision", action="store_false",
+                       help="check the robot against the obstacles only")
     parser.add_argument("--padding", type=float, default=0.0, help="clearance to keep [m]")
     parser.add_argument(
         "--bound",

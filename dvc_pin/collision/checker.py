@@ -5,9 +5,13 @@
 check (:mod:`dvc_pin.collision.provider`, one class per bound choice in
 :mod:`dvc_pin.collision.bounds`). It has one channel per pair of
 
-- a *moving* robot geometry and a scene obstacle, and, with ``self_collision``,
+- a *moving* robot geometry and a scene obstacle, and, with ``self_collision`` (the
+  default),
 - two robot geometries that are neither on the same body, nor on bodies joined by one
-  joint (adjacent), nor disabled by the robot's SRDF (:mod:`dvc_pin.collision.pairs`).
+  joint (adjacent), nor disabled by the robot's SRDF, nor allowed to touch by the scene
+  (its tool's and camera's ``touch_links``) (:mod:`dvc_pin.collision.pairs`).
+- Geometry the scene fixes to the tool and camera frames (:mod:`dvc_pin.scene.attached`)
+  is robot geometry like any link's.
 
 A channel's clearance is coal's distance between the two geometries (through
 Pinocchio's ``GeometryModel``) made a lower bound (:mod:`dvc_pin.collision.distances`),
@@ -92,7 +96,10 @@ class CollisionChecker:
             changed).
         scene: a :class:`~dvc_pin.scene.Scene` whose obstacles to check, or None (self
             collision only).
-        self_collision: also check pairs of robot geometries.
+        self_collision: also check pairs of robot geometries (default): all but those on
+            the same body, on adjacent bodies, disabled by the SRDF or allowed by the
+            scene (``Scene.allowed_contacts``, its tool's and camera's touch links), as
+            MoveIt does.
         srdf: SRDF whose ``disable_collisions`` pairs are skipped; default the
             robot's own (``robot.srdf_path``); ``False`` for none.
         padding: clearance the motion must keep [m], ≥ 0.
@@ -137,7 +144,7 @@ class CollisionChecker:
         robot: Robot,
         scene: Any = None,
         *,
-        self_collision: bool = False,
+        self_collision: bool = True,
         srdf: str | Path | bool | None = None,
         padding: float = 0.0,
         bound: str = "tight",
@@ -187,12 +194,20 @@ class CollisionChecker:
                     g.geometry = g.geometry.convex
         obstacles = tuple(self.scene.obstacles) if self.scene is not None else ()
         for obstacle in obstacles:  # again: a coal shape can be edited after it was checked
-            if not isinstance(obstacle, Obstacle):
-                raise GeometryError(f"scene obstacles must be Obstacle objects, got {type(obstacle).__name__}")
-            check_obstacle_geometry(obstacle.name, obstacle.kind, obstacle.geometry, obstacle.placement)
+            name = getattr(obstacle, "name", None)
+            if not isinstance(name, str) or not hasattr(obstacle, "geometry") or not hasattr(obstacle, "placement"):
+                raise GeometryError(f"a scene obstacle needs a name, a geometry and a placement (an "
+                                    f"Obstacle), got {type(obstacle).__name__}")
+            if isinstance(obstacle, Obstacle):
+                check_obstacle_geometry(name, obstacle.kind, obstacle.geometry, obstacle.placement)
+            else:  # duck-typed: its shape and pose all the same
+                check_shape(obstacle.geometry, f"obstacle {name!r}")
+                check_placement(obstacle.placement, f"obstacle {name!r}")
             go = pin.GeometryObject(obstacle.name, 0, 0, obstacle.placement, obstacle.geometry)
             gm.addGeometryObject(go)
         disabled = srdf_disabled_pairs(self.srdf, robot.srdf_path) if self.self_collision else set()
+        if self.self_collision and self.scene is not None:  # the scene's touch_links
+            disabled |= set(getattr(self.scene, "allowed_contacts", ()))
         pairs = collision_pairs(
             RobotGeometries.of(model, gm, n_robot), len(obstacles),
             self_collision=self.self_collision, disabled=disabled,

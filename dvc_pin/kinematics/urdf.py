@@ -182,6 +182,8 @@ def load_robot(name_or_path: str | Path, *, package_dirs: list[str] | None = Non
         urdf_path = bundled[key.lower()]
         name = key.lower()
         dirs = extra
+        own_srdf = urdf_path.with_suffix(".srdf")  # robots/<name>/<name>.srdf, when there is one
+        srdf = own_srdf if own_srdf.is_file() else None
     elif isinstance(name_or_path, str) and key.lower() in _EXAMPLE_ROBOTS:
         name = key.lower()
         share = example_robot_data_share()

@@ -13,6 +13,7 @@ the bad key and its line) and returns a :class:`Scene`. Example, every key shown
       xyz: [0, 0, 0.1]
       geometry:
         - {name: shaft, cylinder: {radius: 0.015, length: 0.1}, xyz: [0, 0, -0.05]}
+      touch_links: [link_4]      # links its geometry may touch (self-collision pairs not checked)
     pick: {approach: 0.02}       # Scene.pick_pose stops the tool this far above a target [m]
     targets:                     # named points, world frame [m]
       pick: [1.8, 0.1, 0.15]
@@ -60,6 +61,9 @@ Conventions:
   become collision geometries ``<frame>/<name>`` on the frame's parent joint
   (:mod:`dvc_pin.scene.attached`), checked against the obstacles and, with
   self-collision, against the links that are not on the same or an adjacent body.
+- ``touch_links`` under ``camera`` or ``tool``: links the frame's geometry may touch;
+  those self-collision pairs are not checked (``Scene.allowed_contacts``, added to the
+  robot's SRDF pairs by the collision checker, as MoveIt's touch links).
 - ``pick.approach`` [m, >= 0, default 0]: :meth:`Scene.pick_pose` puts the tool frame
   this far above the target (along world +z), so a tool that has geometry stops short
   of the surface the target lies on instead of being driven into it.
@@ -115,12 +119,14 @@ def load_scene(name_or_path: str | Path) -> Scene:
         base = reader.pose(reader.mapping(top["base"][1], "base", optional=("xyz", "rpy")), "base")
         place_base(robot, base)
     camera_frame = "tool0" if robot.model.existFrame("tool0") else robot.frame_names[-1]
+    allowed: set[frozenset[str]] = set()  # touch_links of the camera's and the tool's geometry
     if "camera" in top:
         camera_frame = add_frame(reader, robot, top["camera"][1], "camera", "camera", camera_frame,
-                                 path.parent)
+                                 path.parent, allowed)
     tool_frame = camera_frame
     if "tool" in top:
-        tool_frame = add_frame(reader, robot, top["tool"][1], "tool", "tool", camera_frame, path.parent)
+        tool_frame = add_frame(reader, robot, top["tool"][1], "tool", "tool", camera_frame,
+                               path.parent, allowed)
     approach = 0.0
     if "pick" in top:
         pick = reader.mapping(top["pick"][1], "pick", required=("approach",))
@@ -152,6 +158,7 @@ def load_scene(name_or_path: str | Path) -> Scene:
         base_placement=base,
         checksum=digest.hexdigest(),
         pick_approach=approach,
+        allowed_contacts=frozenset(allowed),
     )
 
 
@@ -208,6 +215,7 @@ def add_frame(
     default_name: str,
     default_parent: str,
     base_dir: Path | None = None,
+    allowed: set[frozenset[str]] | None = None,
 ) -> str:
     """Add the camera or tool frame and its geometry; naming an existing frame with no offset reuses it.
 
@@ -220,11 +228,12 @@ def add_frame(
         default_parent: its parent frame when the entry gives none.
         base_dir: the folder relative mesh files of its ``geometry`` are found from
             (:mod:`dvc_pin.scene.attached`).
+        allowed: receives ``{frame, link}`` for each link of its ``touch_links``.
 
     Returns:
         The frame's name.
     """
-    keys = reader.mapping(node, key, optional=("name", "parent", "xyz", "rpy", "geometry"))
+    keys = reader.mapping(node, key, optional=("name", "parent", "xyz", "rpy", "geometry", "touch_links"))
     name = reader.string(keys["name"][1], f"{key}.name") if "name" in keys else default_name
     parent = reader.string(keys["parent"][1], f"{key}.parent") if "parent" in keys else default_parent
     if not robot.model.existFrame(parent):
@@ -245,6 +254,17 @@ def add_frame(
                 attach_geometry(robot, name, f"{name}/{item_name}", T_frame_geometry, geometry, color)
             except DvcPinError as exc:
                 raise reader.error(keys["geometry"][1], f"{key}.geometry: {exc}") from None
+    if "touch_links" in keys:
+        links_node = keys["touch_links"][1]
+        if not isinstance(links_node, yaml.SequenceNode):
+            raise reader.error(links_node, f"{key}.touch_links must be a list of link names")
+        for i, link_node in enumerate(links_node.value):
+            link = reader.string(link_node, f"{key}.touch_links[{i}]")
+            if not robot.model.existFrame(link):
+                raise reader.error(link_node, f"{key}.touch_links: the robot has no link {link!r}; "
+                                              f"it has {', '.join(robot.frame_names)}")
+            if allowed is not None:
+                allowed.add(frozenset((name, link)))
     return name
 
 

@@ -126,6 +126,9 @@ class Scene:
         checksum: sha256 of the file's content and the robot's URDF.
         pick_approach: how far above a target :meth:`pick_pose` stops the tool [m] (the
             file's ``pick.approach``).
+        allowed_contacts: pairs ``{frame, link}`` of names whose self-collision is not
+            checked (the ``touch_links`` of the camera's and the tool's geometry), on top
+            of the robot's SRDF.
     """
 
     name: str
@@ -140,6 +143,7 @@ class Scene:
     base_placement: pin.SE3 = field(default_factory=pin.SE3.Identity)
     checksum: str = ""
     pick_approach: float = 0.0
+    allowed_contacts: frozenset[frozenset[str]] = frozenset()
 
     def __post_init__(self) -> None:
         approach = self.pick_approach
@@ -148,6 +152,10 @@ class Scene:
         ):
             raise SceneError(f"pick_approach must be a finite distance >= 0 [m], got {approach!r}")
         object.__setattr__(self, "pick_approach", float(approach))
+        pairs = frozenset(frozenset(p) for p in self.allowed_contacts)
+        if any(len(p) != 2 or not all(isinstance(n, str) for n in p) for p in pairs):
+            raise SceneError("allowed_contacts must be pairs of two different frame or link names")
+        object.__setattr__(self, "allowed_contacts", pairs)
 
     def pick_pose(self, target: Any) -> pin.SE3:
         """The pick command for ``target``: the tool frame above the point, pointing straight down.
