@@ -1,7 +1,9 @@
 """Roadmap figures in the bin-picking cell (paper §V-B), all measured in one run.
 
 1. Eager build of the 1000-vertex, 100-neighbour roadmap (aim: <= 15 s on 2 cores):
-   edges/s and the split between sampling, neighbour search and edge certification.
+   edges/s and the split between sampling, neighbour search and edge certification;
+   then the same build with ``self_collision=False``, for the cost of the robot's self
+   pairs (on by default).
 2. Lazy build plus one bin-picking query (aim: <= 2 s).
 3. The same query on the same lazy roadmap with every edge checked by dense discrete
    sampling instead (a step of at most 0.01 rad per joint; collision by coal's exact test
@@ -113,7 +115,7 @@ def main() -> None:
                           k_neighbours=args.neighbours, seed=args.seed, progress=False,
                           workers=args.workers)
     st = eager.stats
-    print("\n[1] eager build (aim <= 15 s on 2 cores)")
+    print("\n[1] eager build, self-collision on (the default; aim <= 15 s on 2 cores)")
     print(f"  total {st.time_total_s:.2f} s: sampling {st.time_sampling_s:.2f} s "
           f"({st.samples_drawn} draws), neighbours {st.time_neighbours_s:.3f} s, "
           f"edge certification {st.time_edges_s:.2f} s on {st.workers} workers")
@@ -123,6 +125,15 @@ def main() -> None:
     result, t_query = _query(eager, q_start, q_goal, target, visibility)
     print(f"  query on it: {t_query:.3f} s, success={result.success}, "
           f"{result.dijkstra_calls} Dijkstra calls, {result.n_trajectories} trajectories")
+    no_self = CollisionChecker(robot, scene, self_collision=False)
+    eager_ns = Roadmap.build(robot, scene, no_self, n_vertices=args.vertices,
+                             k_neighbours=args.neighbours, seed=args.seed, progress=False,
+                             workers=args.workers)
+    sn = eager_ns.stats
+    print(f"  the same build without self-collision ({no_self.n_channels} pairs against "
+          f"{collision.n_channels}): total {sn.time_total_s:.2f} s, edge certification "
+          f"{sn.time_edges_s:.2f} s, {sn.edges_kept} edges kept of {sn.edges_tried}; with "
+          f"self-collision / without: {st.time_total_s / sn.time_total_s:.2f}")
 
     # 2. lazy build + one query
     t0 = time.perf_counter()

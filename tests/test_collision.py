@@ -325,7 +325,8 @@ def test_pairs_skip_fixed_adjacent_and_srdf_disabled(ur5_checker):
     assert len(no_srdf.pairs) >= len(ur5_checker.pairs)
     bin_scene = load_scene("bin_picking")
     irb = CollisionChecker(bin_scene.robot, bin_scene)
-    assert not any(a == "base_link_0" for a, _ in irb.pair_names)
+    obstacle_names = {o.name for o in bin_scene.obstacles}
+    assert not any(a == "base_link_0" and b in obstacle_names for a, b in irb.pair_names)
     assert all(
         isinstance(g.geometry, coal.ConvexBase) for g in ur5_checker.geometry_model.geometryObjects[:7]
     )
@@ -550,3 +551,62 @@ def test_a_robot_without_collision_geometry_has_no_pairs(tmp_path):
     assert result.collision_free and result.evaluations == 0
     assert checker.distances([0.0]).shape == (0,) and checker.clearance([0.0]) == (np.inf, None)
     assert checker.is_valid([0.0]) and not checker.in_collision([0.0])
+
+
+# ------------------------------------------------------- self-collision by default
+def test_self_collision_is_on_by_default_and_skips_srdf_and_touch_link_pairs():
+    scene = load_scene("bin_picking")
+    checker = CollisionChecker(scene.robot, scene)
+    assert checker.self_collision
+    obstacles = {o.name for o in scene.obstacles}
+    self_pairs = {(a, b) for a, b in checker.pair_names if b not in obstacles}
+    for disabled in [("link_2_0", "link_4_0"), ("link_4_0", "link_6_0"), ("link_3_0", "link_5_0"),
+                     ("link_3_0", "link_6_0"), ("link_4_0", "tool/shaft"), ("link_4_0", "camera/housing")]:
+        assert disabled not in self_pairs, disabled  # the SRDF's pairs and the scene's touch_links
+    assert ("link_4_0", "link_5_0") not in self_pairs  # adjacent
+    for checked in [("link_1_0", "link_3_0"), ("base_link_0", "link_4_0"), ("link_3_0", "tool/shaft"),
+                    ("link_1_0", "camera/housing"), ("base_link_0", "tool/shaft")]:
+        assert checked in self_pairs, checked
+    assert ("tool/shaft", "bin/floor") in checker.pair_names
+    off = CollisionChecker(scene.robot, scene, self_collision=False)
+    assert all(b in obstacles for _, b in off.pair_names)
+    assert off.n_channels == checker.n_channels - len(self_pairs)
+    # the robot folded onto itself: found by default, missed without self pairs
+    rng = np.random.default_rng(5)
+    folded = [q for q in rng.uniform(scene.robot.lower, scene.robot.upper, (400, 6))
+              if checker.in_collision(q) and not off.in_collision(q)]
+    assert folded
+    distance, pair = checker.clearance(folded[0])
+    assert distance <= 0 and pair[1] not in obstacles
+
+
+def test_geometry_edited_after_loading_is_refused_when_a_checker_is_built():
+    from dvc_pin.errors import GeometryError
+
+    scene = load_scene("bin_picking")
+    scene.obstacle("bin/floor").geometry.halfSide = np.array([-0.5, 0.5, 0.015])
+    with pytest.raises(GeometryError, match="obstacle 'bin/floor'.*must be positive"):
+        CollisionChecker(scene.robot, scene)
+    robot = load_robot("irb6600")
+    flat = coal.BVHModelOBBRSS()
+    flat.beginModel(2, 4)
+    flat.addVertices(np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [1, 1, 0]], float))
+    flat.addTriangles(np.array([[0, 1, 2], [1, 3, 2]]))
+    flat.endModel()
+    robot.collision_model.addGeometryObject(pin.GeometryObject("plate", 6, 0, pin.SE3.Identity(), flat))
+    with pytest.raises(GeometryError, match="geometry 'plate'.*one plane.*convex_hulls=False"):
+        CollisionChecker(robot)
+    assert CollisionChecker(robot, convex_hulls=False).n_channels > 0  # a surface is allowed
+    robot.collision_model.geometryObjects[0].placement = pin.SE3(2 * np.eye(3), np.zeros(3))
+    with pytest.raises(GeometryError, match="not a rotation"):
+        CollisionChecker(robot, convex_hulls=False)
+
+
+def test_cli_check_collision_without_self_collision(capsys):
+    from dvc_pin.cli import main
+
+    assert main(["check-collision", "bin_picking", "start", "pick"]) == 0
+    with_self = int(capsys.readouterr().out.split(", ")[1].split()[0])
+    assert main(["check-collision", "bin_picking", "start", "pick", "--no-self-collision"]) == 0
+    without = int(capsys.readouterr().out.split(", ")[1].split()[0])
+    assert without < with_self

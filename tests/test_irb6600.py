@@ -157,3 +157,68 @@ def test_folder_has_readme():
     assert readme.is_file()
     text = readme.read_text()
     assert "irb6600.md" in text or "ROS-Industrial" in text
+
+
+# ------------------------------------------------------------ self-collision SRDF
+def _pair_distances(robot, qs, pairs):
+    """coal distances of the named link pairs (their first collision geometries) at each q."""
+    gm = robot.collision_model.copy()
+    ids = {g.name: i for i, g in enumerate(gm.geometryObjects)}
+    for a, b in pairs:
+        gm.addCollisionPair(pin.CollisionPair(ids[f"{a}_0"], ids[f"{b}_0"]))
+    data, gdata = robot.model.createData(), pin.GeometryData(gm)
+    out = np.empty((len(qs), len(pairs)))
+    for i, q in enumerate(qs):
+        pin.computeDistances(robot.model, data, gm, gdata, q)
+        out[i] = [r.min_distance for r in gdata.distanceResults]
+    return out
+
+
+def test_the_srdf_disables_only_the_measured_and_proved_pairs():
+    """robots/irb6600/README.md's table: the four disabled pairs, re-measured by sampling."""
+    from dvc_pin import load_robot
+    from dvc_pin.collision.pairs import read_srdf
+
+    robot = load_robot("irb6600")
+    assert robot.srdf_path == URDF.with_suffix(".srdf")
+    disabled = read_srdf(robot.srdf_path)
+    assert disabled == {frozenset(p) for p in [("link_2", "link_4"), ("link_4", "link_6"),
+                                               ("link_3", "link_5"), ("link_3", "link_6")]}
+    pairs = [("link_2", "link_4"), ("link_4", "link_6"), ("link_3", "link_5"), ("link_3", "link_6")]
+    rng = np.random.default_rng(7)
+    qs = rng.uniform(robot.lower, robot.upper, (3000, robot.nq))
+    d = _pair_distances(robot, qs, pairs)
+    d0 = _pair_distances(robot, np.zeros((1, robot.nq)), pairs)[0]
+    assert d0[0] < 0  # link_2 / link_4: in contact at the zero pose ("default")
+    assert np.mean(d[:, 0] <= 0) > 0.7
+    assert d[:, 1].max() <= 0.009 + 1e-9 and np.mean(d[:, 1] <= 0) > 0.95  # "always"
+    assert d[:, 2:].min() >= 0.665  # "never", the README's bound
+
+
+def test_link_3_never_reaches_the_wrist_links():
+    """The README's proof: the wrist centre is fixed in link_3's frame, 0.902 m from its box."""
+    from dvc_pin import load_robot
+
+    robot = load_robot("irb6600")
+    model = robot.model
+    j3, j5 = model.getJointId("joint_3"), model.getJointId("joint_5")
+    rng = np.random.default_rng(3)
+    data = model.createData()
+    wrist_in_link3 = []
+    for q in rng.uniform(robot.lower, robot.upper, (200, robot.nq)):
+        pin.forwardKinematics(model, data, q)
+        wrist_in_link3.append(data.oMi[j3].actInv(data.oMi[j5].translation))
+    np.testing.assert_allclose(wrist_in_link3, np.tile([1.142, 0.0, 0.2], (200, 1)), atol=1e-9)
+    # farthest point of link_5's box and of link_6's cylinder from the wrist centre
+    by_link = {robot.model.frames[g.parentFrame].name: g for g in robot.collision_model.geometryObjects}
+    box5 = by_link["link_5"]
+    corners = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)])
+    half5 = np.asarray(box5.geometry.halfSide)
+    r5 = max(np.linalg.norm(box5.placement.act(c * half5)) for c in corners)
+    cyl6 = by_link["link_6"]
+    far6 = 0.2 + cyl6.placement.translation[0] + cyl6.geometry.halfLength
+    r6 = np.hypot(far6, cyl6.geometry.radius)
+    assert r5 == pytest.approx(0.232, abs=1e-3) and r6 == pytest.approx(0.237, abs=1e-3)
+    box3 = by_link["link_3"]
+    x_max3 = box3.placement.translation[0] + box3.geometry.halfSide[0]
+    assert 1.142 - x_max3 - max(r5, r6) == pytest.approx(0.665, abs=1e-3)

@@ -30,7 +30,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("q_b", help="end: a named configuration, a JSON list or a comma list")
     group = parser.add_mutually_exclusive_group()
     group.add_argument("--self-collision", dest="self_collision", action="store_true", default=True,
-                       help="also check robot self pairs (the default; SRDF pairs and adjacent links skipped)")
+                       help="also check robot self pairs (the default; SRDF pairs and adjacent "
+                            "links skipped)")
     group.add_argument("--no-self-collision", dest="self_collision", action="store_false",
                        help="check the robot against the obstacles only")
     parser.add_argument("--padding", type=float, default=0.0, help="clearance to keep [m]")

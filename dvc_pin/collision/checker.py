@@ -195,7 +195,8 @@ class CollisionChecker:
         obstacles = tuple(self.scene.obstacles) if self.scene is not None else ()
         for obstacle in obstacles:  # again: a coal shape can be edited after it was checked
             name = getattr(obstacle, "name", None)
-            if not isinstance(name, str) or not hasattr(obstacle, "geometry") or not hasattr(obstacle, "placement"):
+            shaped = hasattr(obstacle, "geometry") and hasattr(obstacle, "placement")
+            if not (isinstance(name, str) and shaped):
                 raise GeometryError(f"a scene obstacle needs a name, a geometry and a placement (an "
                                     f"Obstacle), got {type(obstacle).__name__}")
             if isinstance(obstacle, Obstacle):
