@@ -299,7 +299,7 @@ def cell():
     visibility = VisibilityChecker(robot, PinholeCamera.paper(), frame=scene.camera_frame)
     target = np.asarray(scene.targets["pick"], float)
     q_start = np.asarray(scene.configurations["start"], float)
-    # the pick command: the 10 cm tool's tip on the target, pointing down, by IK
+    # the pick command: the 10 cm tool's tip pick.approach above the target, pointing down, by IK
     pick = scene.pick_pose(target)
     q_goal = solve_ik(robot, scene.tool_frame, pick, scene.configurations["pick"], restarts=10).q
     return {"scene": scene, "robot": robot, "collision": collision, "visibility": visibility,

@@ -445,3 +445,15 @@ def test_pick_approach_must_be_a_distance(tmp_path):
     path.write_text("robot: irb6600\npick: {approach: -0.02}\n")
     with pytest.raises(SceneError, match="pick.approach must not be negative"):
         load_scene(path)
+
+
+def test_scene_in_code_refuses_a_scaled_base_and_a_negative_approach(bin_scene):
+    from dvc_pin.errors import GeometryError
+    from dvc_pin.scene import Scene
+
+    with pytest.raises(GeometryError, match="base_placement T_world_base.*not a rotation"):
+        Scene("s", None, bin_scene.robot, (), base_placement=pin.SE3(3 * np.eye(3), np.zeros(3)))
+    with pytest.raises(SceneError, match="pick_approach must be a finite distance"):
+        Scene("s", None, bin_scene.robot, (), pick_approach=-1.0)
+    scene = Scene("s", None, bin_scene.robot, (), pick_approach=0.05)
+    np.testing.assert_allclose(scene.pick_pose([1, 2, 3]).translation, [1, 2, 3.05])

@@ -122,7 +122,8 @@ def run(args: argparse.Namespace) -> int:
           f"tool frame {scene.tool_frame!r}")
     print(f"target {args.target!r} at {np.round(target, 4).tolist()} m (world)")
     print(f"start {args.start!r}: {_fmt_q(q_start)} rad")
-    print(f"goal by IK (tool tip on the target, pointing down): {_fmt_q(q_goal)} rad, "
+    print(f"goal by IK (tool tip {scene.pick_approach * 100:g} cm above the target, pointing down): "
+          f"{_fmt_q(q_goal)} rad, "
           f"residual {ik.position_error:.1e} m / {ik.rotation_error:.1e} rad, "
           f"{ik.attempts} attempt(s), {t_ik * 1e3:.0f} ms")
 

@@ -152,6 +152,7 @@ class Scene:
         ):
             raise SceneError(f"pick_approach must be a finite distance >= 0 [m], got {approach!r}")
         object.__setattr__(self, "pick_approach", float(approach))
+        check_placement(self.base_placement, f"scene {self.name!r}: base_placement T_world_base")
         pairs = frozenset(frozenset(p) for p in self.allowed_contacts)
         if any(len(p) != 2 or not all(isinstance(n, str) for n in p) for p in pairs):
             raise SceneError("allowed_contacts must be pairs of two different frame or link names")
