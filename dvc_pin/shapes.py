@@ -112,11 +112,11 @@ def spans_3d(points: np.ndarray) -> bool:
     sv = np.linalg.svd(centred, compute_uv=False)
     if not (sv[0] > 0.0 and sv[2] > _SOLID_TOL * sv[0]):
         return False
-    from scipy.spatial import ConvexHull, QhullError
+    from scipy.spatial import ConvexHull
 
     try:
         volume = ConvexHull(centred, qhull_options="Qt").volume
-    except (QhullError, ValueError):
+    except (RuntimeError, ValueError):  # scipy's QhullError is a RuntimeError
         return False
     return bool(np.isfinite(volume) and volume > 0.0)
 
