@@ -192,18 +192,8 @@ class CollisionChecker:
                 if isinstance(g.geometry, coal.BVHModelBase):
                     g.geometry.buildConvexHull(True, "Qt")
                     g.geometry = g.geometry.convex
-        obstacles = tuple(self.scene.obstacles) if self.scene is not None else ()
-        for obstacle in obstacles:  # again: a coal shape can be edited after it was checked
-            name = getattr(obstacle, "name", None)
-            shaped = hasattr(obstacle, "geometry") and hasattr(obstacle, "placement")
-            if not (isinstance(name, str) and shaped):
-                raise GeometryError(f"a scene obstacle needs a name, a geometry and a placement (an "
-                                    f"Obstacle), got {type(obstacle).__name__}")
-            if isinstance(obstacle, Obstacle):
-                check_obstacle_geometry(name, obstacle.kind, obstacle.geometry, obstacle.placement)
-            else:  # duck-typed: its shape and pose all the same
-                check_shape(obstacle.geometry, f"obstacle {name!r}")
-                check_placement(obstacle.placement, f"obstacle {name!r}")
+        obstacles = _checked_obstacles(self.scene)
+        for obstacle in obstacles:
             go = pin.GeometryObject(obstacle.name, 0, 0, obstacle.placement, obstacle.geometry)
             gm.addGeometryObject(go)
         disabled = srdf_disabled_pairs(self.srdf, robot.srdf_path) if self.self_collision else set()
@@ -368,6 +358,29 @@ class CollisionChecker:
             f"CollisionChecker({self.robot.name!r}, pairs={self.n_channels}, "
             f"self_collision={self.self_collision}, padding={self.padding}, bound={self.bound!r})"
         )
+
+
+def _checked_obstacles(scene: Any) -> tuple[Any, ...]:
+    """The scene's obstacles, each shape and placement checked again.
+
+    A coal shape can be edited after an :class:`~dvc_pin.scene.Obstacle` checked it.
+
+    Raises:
+        GeometryError: an obstacle without a name, geometry or placement, or one whose
+            shape or placement cannot give true distances.
+    """
+    obstacles = tuple(scene.obstacles) if scene is not None else ()
+    for obstacle in obstacles:
+        name = getattr(obstacle, "name", None)
+        if not (isinstance(name, str) and hasattr(obstacle, "geometry") and hasattr(obstacle, "placement")):
+            raise GeometryError(f"a scene obstacle needs a name, a geometry and a placement (an "
+                                f"Obstacle), got {type(obstacle).__name__}")
+        if isinstance(obstacle, Obstacle):
+            check_obstacle_geometry(name, obstacle.kind, obstacle.geometry, obstacle.placement)
+        else:  # duck-typed: its shape and pose all the same
+            check_shape(obstacle.geometry, f"obstacle {name!r}")
+            check_placement(obstacle.placement, f"obstacle {name!r}")
+    return obstacles
 
 
 def _rebuild_checker(robot, scene, options):
