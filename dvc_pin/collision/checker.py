@@ -58,7 +58,12 @@ fastest on such unrelated segments (0.32 / 0.75 ms per segment against 0.54 / 1.
 operations per piece. On a roadmap, whose vertices end many edges, the ends' distances
 and radii are remembered: the eager 1000-vertex, 100-neighbour build in the bin scene
 takes 12-13 s on 2 cores with ``"tight"`` (0.42 ms per edge on one core) and 9.5 s
-with ``"independent"``. All three are sound.
+with ``"independent"``. All three are sound. (Those figures are without self-collision
+and without the tool's and camera's geometry. A 300-vertex, 30-neighbour build of the
+same cell, all on one loaded 2-core machine: 36 pairs and 167 Eq. (1) tests per edge
+before the tool and camera had geometry, 48 pairs and 241 tests with it, 67 pairs and 304
+tests with self-collision, the default — 28.7 s, 36.2 s and 47.4 s.
+``benchmarks/bench_roadmap.py`` prints the build with and without self-collision.)
 """
 
 from __future__ import annotations
