@@ -457,3 +457,13 @@ def test_scene_in_code_refuses_a_scaled_base_and_a_negative_approach(bin_scene):
         Scene("s", None, bin_scene.robot, (), pick_approach=-1.0)
     scene = Scene("s", None, bin_scene.robot, (), pick_approach=0.05)
     np.testing.assert_allclose(scene.pick_pose([1, 2, 3]).translation, [1, 2, 3.05])
+
+
+@pytest.mark.parametrize("name", known_scenes())
+def test_every_bundled_configuration_is_free_with_self_collision(name):
+    scene = load_scene(name)
+    checker = CollisionChecker(scene.robot, scene)
+    assert checker.self_collision and any(b not in {o.name for o in scene.obstacles}
+                                          for _, b in checker.pair_names)
+    for cname, q in scene.configurations.items():
+        assert checker.is_valid(q), cname
