@@ -455,6 +455,11 @@ def test_scene_in_code_refuses_a_scaled_base_and_a_negative_approach(bin_scene):
         Scene("s", None, bin_scene.robot, (), base_placement=pin.SE3(3 * np.eye(3), np.zeros(3)))
     with pytest.raises(SceneError, match="pick_approach must be a finite distance"):
         Scene("s", None, bin_scene.robot, (), pick_approach=-1.0)
+    from dvc_pin import load_robot
+    from dvc_pin.scene.loader import place_base
+
+    with pytest.raises(GeometryError, match="base placement T_world_base.*not a rotation"):
+        place_base(load_robot("irb6600"), pin.SE3(2 * np.eye(3), np.zeros(3)))
     scene = Scene("s", None, bin_scene.robot, (), pick_approach=0.05)
     np.testing.assert_allclose(scene.pick_pose([1, 2, 3]).translation, [1, 2, 3.05])
 

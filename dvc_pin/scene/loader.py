@@ -88,6 +88,7 @@ from dvc_pin.scene._yaml import Reader
 from dvc_pin.scene.attached import attach_geometry, read_attached
 from dvc_pin.scene.model import Obstacle, SamplingVolume, Scene
 from dvc_pin.scene.shapes import read_obstacle
+from dvc_pin.shapes import check_placement
 
 __all__ = ["known_scenes", "load_scene"]
 
@@ -190,7 +191,13 @@ def _read_robot(reader: Reader, node: yaml.Node, base_dir: Path) -> Robot:
 
 
 def place_base(robot: Robot, T_world_base: pin.SE3) -> None:
-    """Move the robot's base to ``T_world_base``: root joints, base frames and geometry."""
+    """Move the robot's base to ``T_world_base``: root joints, base frames and geometry.
+
+    Raises:
+        GeometryError: ``T_world_base`` is not a rigid motion (a scaled or mirrored
+            rotation, or not finite).
+    """
+    check_placement(T_world_base, f"{robot.name}'s base placement T_world_base")
     if T_world_base.isIdentity():
         return
     model = robot.model
