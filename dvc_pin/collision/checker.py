@@ -5,9 +5,13 @@
 check (:mod:`dvc_pin.collision.provider`, one class per bound choice in
 :mod:`dvc_pin.collision.bounds`). It has one channel per pair of
 
-- a *moving* robot geometry and a scene obstacle, and, with ``self_collision``,
+- a *moving* robot geometry and a scene obstacle, and, with ``self_collision`` (the
+  default),
 - two robot geometries that are neither on the same body, nor on bodies joined by one
-  joint (adjacent), nor disabled by the robot's SRDF (:mod:`dvc_pin.collision.pairs`).
+  joint (adjacent), nor disabled by the robot's SRDF, nor allowed to touch by the scene
+  (its tool's and camera's ``touch_links``) (:mod:`dvc_pin.collision.pairs`).
+- Geometry the scene fixes to the tool and camera frames (:mod:`dvc_pin.scene.attached`)
+  is robot geometry like any link's.
 
 A channel's clearance is coal's distance between the two geometries (through
 Pinocchio's ``GeometryModel``) made a lower bound (:mod:`dvc_pin.collision.distances`),
@@ -54,7 +58,12 @@ fastest on such unrelated segments (0.32 / 0.75 ms per segment against 0.54 / 1.
 operations per piece. On a roadmap, whose vertices end many edges, the ends' distances
 and radii are remembered: the eager 1000-vertex, 100-neighbour build in the bin scene
 takes 12-13 s on 2 cores with ``"tight"`` (0.42 ms per edge on one core) and 9.5 s
-with ``"independent"``. All three are sound.
+with ``"independent"``. All three are sound. (Those figures are without self-collision
+and without the tool's and camera's geometry. A 300-vertex, 30-neighbour build of the
+same cell, all on one loaded 2-core machine: 36 pairs and 167 Eq. (1) tests per edge
+before the tool and camera had geometry, 48 pairs and 241 tests with it, 67 pairs and 304
+tests with self-collision, the default — 28.7 s, 36.2 s and 47.4 s.
+``benchmarks/bench_roadmap.py`` prints the build with and without self-collision.)
 """
 
 from __future__ import annotations
@@ -81,8 +90,8 @@ from dvc_pin.collision.provider import CollisionProvider
 from dvc_pin.collision.results import CollisionResult, CollisionWitness
 from dvc_pin.errors import BadParameterError, ModelMismatchError
 from dvc_pin.kinematics import Robot
-from dvc_pin.scene.model import Scene
-from dvc_pin.shapes import geometry_objects_digest
+from dvc_pin.scene.model import Scene, checked_obstacles
+from dvc_pin.shapes import check_placement, check_shape, geometry_objects_digest
 
 __all__ = ["CollisionChecker"]
 
@@ -95,7 +104,10 @@ class CollisionChecker:
             changed).
         scene: a :class:`~dvc_pin.scene.Scene` whose obstacles to check, or None (self
             collision only).
-        self_collision: also check pairs of robot geometries.
+        self_collision: also check pairs of robot geometries (default): all but those on
+            the same body, on adjacent bodies, disabled by the SRDF or allowed by the
+            scene (``Scene.allowed_contacts``, its tool's and camera's touch links), as
+            MoveIt does.
         srdf: SRDF whose ``disable_collisions`` pairs are skipped; default the
             robot's own (``robot.srdf_path``); ``False`` for none.
         padding: clearance the motion must keep [m], ≥ 0.
@@ -140,7 +152,7 @@ class CollisionChecker:
         robot: Robot,
         scene: Any = None,
         *,
-        self_collision: bool = False,
+        self_collision: bool = True,
         srdf: str | Path | bool | None = None,
         padding: float = 0.0,
         bound: str = "tight",
@@ -179,16 +191,22 @@ class CollisionChecker:
         self.model = model = robot.model
         gm = robot.collision_model.copy()
         self.n_robot_geometries = n_robot = gm.ngeoms
+        for g in gm.geometryObjects:  # before qhull sees a mesh: a flat one crashes it
+            where = f"{robot.name}'s collision geometry {g.name!r}"
+            check_shape(g.geometry, where, as_convex=self.convex_hulls)
+            check_placement(g.placement, where)
         if self.convex_hulls:
             for g in gm.geometryObjects:
                 if isinstance(g.geometry, coal.BVHModelBase):
                     g.geometry.buildConvexHull(True, "Qt")
                     g.geometry = g.geometry.convex
-        obstacles = tuple(self.scene.obstacles) if self.scene is not None else ()
+        obstacles = checked_obstacles(self.scene)
         for obstacle in obstacles:
             go = pin.GeometryObject(obstacle.name, 0, 0, obstacle.placement, obstacle.geometry)
             gm.addGeometryObject(go)
         disabled = srdf_disabled_pairs(self.srdf, robot.srdf_path) if self.self_collision else set()
+        if self.self_collision and self.scene is not None:  # the scene's touch_links
+            disabled |= set(getattr(self.scene, "allowed_contacts", ()))
         pairs = collision_pairs(
             RobotGeometries.of(model, gm, n_robot), len(obstacles),
             self_collision=self.self_collision, disabled=disabled,

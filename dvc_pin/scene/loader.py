@@ -7,7 +7,14 @@ the bad key and its line) and returns a :class:`Scene`. Example, every key shown
     robot: irb6600               # a name load_robot knows, or a URDF path (relative to this file)
     base: {xyz: [0, 0, 0], rpy: [0, 0, 0]}      # T_world_base, optional (identity)
     camera: {name: camera, parent: tool0, xyz: [0, 0, 0], rpy: [0, 0, 0]}
-    tool: {name: tool, parent: camera, xyz: [0, 0, 0.1], rpy: [0, 0, 0]}
+    tool:                        # geometry: shapes fixed to the frame (also under camera)
+      name: tool
+      parent: camera
+      xyz: [0, 0, 0.1]
+      geometry:
+        - {name: shaft, cylinder: {radius: 0.015, length: 0.1}, xyz: [0, 0, -0.05]}
+      touch_links: [link_4]      # links its geometry may touch (self-collision pairs not checked)
+    pick: {approach: 0.02}       # Scene.pick_pose stops the tool this far above a target [m]
     targets:                     # named points, world frame [m]
       pick: [1.8, 0.1, 0.15]
     sampling_volume: {lower: [1.1, -0.7, 0.2], upper: [2.5, 0.7, 1.6]}  # tool positions, world
@@ -49,6 +56,17 @@ Conventions:
   its convex hull: a solid that encloses the mesh, so checking against it is
   conservative and coal's GJK on it is fast. ``as: bvh`` keeps the triangles: a
   *surface*, which something wholly inside it does not touch.
+- A ``geometry`` list under ``camera`` or ``tool`` fixes shapes (box, cylinder,
+  capsule, sphere, mesh; ``xyz``/``rpy`` relative to that frame) to the robot: they
+  become collision geometries ``<frame>/<name>`` on the frame's parent joint
+  (:mod:`dvc_pin.scene.attached`), checked against the obstacles and, with
+  self-collision, against the links that are not on the same or an adjacent body.
+- ``touch_links`` under ``camera`` or ``tool``: links the frame's geometry may touch;
+  those self-collision pairs are not checked (``Scene.allowed_contacts``, added to the
+  robot's SRDF pairs by the collision checker, as MoveIt's touch links).
+- ``pick.approach`` [m, >= 0, default 0]: :meth:`Scene.pick_pose` puts the tool frame
+  this far above the target (along world +z), so a tool that has geometry stops short
+  of the surface the target lies on instead of being driven into it.
 - The camera and the tool become frames of ``scene.robot``. Without a ``camera`` key
   the camera frame is ``tool0`` itself (the paper's camera); without ``tool`` there is
   no tool frame (``tool_frame`` is the camera frame).
@@ -66,12 +84,16 @@ from dvc_pin._resources import data_dir
 from dvc_pin.errors import DvcPinError, SceneError
 from dvc_pin.kinematics import Robot, load_robot
 from dvc_pin.scene._yaml import Reader
+from dvc_pin.scene.attached import attach_geometry, read_attached
 from dvc_pin.scene.model import Obstacle, SamplingVolume, Scene
 from dvc_pin.scene.shapes import read_obstacle
+from dvc_pin.shapes import check_placement
 
 __all__ = ["known_scenes", "load_scene"]
 
-_TOP_KEYS = ("name", "base", "camera", "tool", "targets", "sampling_volume", "configurations", "obstacles")
+_TOP_KEYS = (
+    "name", "base", "camera", "tool", "pick", "targets", "sampling_volume", "configurations", "obstacles",
+)
 
 
 def known_scenes() -> list[str]:
@@ -97,11 +119,18 @@ def load_scene(name_or_path: str | Path) -> Scene:
         base = reader.pose(reader.mapping(top["base"][1], "base", optional=("xyz", "rpy")), "base")
         place_base(robot, base)
     camera_frame = "tool0" if robot.model.existFrame("tool0") else robot.frame_names[-1]
+    allowed: set[frozenset[str]] = set()  # touch_links of the camera's and the tool's geometry
     if "camera" in top:
-        camera_frame = add_frame(reader, robot, top["camera"][1], "camera", "camera", camera_frame)
+        camera_frame = add_frame(reader, robot, top["camera"][1], "camera", "camera", camera_frame,
+                                 path.parent, allowed)
     tool_frame = camera_frame
     if "tool" in top:
-        tool_frame = add_frame(reader, robot, top["tool"][1], "tool", "tool", camera_frame)
+        tool_frame = add_frame(reader, robot, top["tool"][1], "tool", "tool", camera_frame,
+                               path.parent, allowed)
+    approach = 0.0
+    if "pick" in top:
+        pick = reader.mapping(top["pick"][1], "pick", required=("approach",))
+        approach = reader.number(pick["approach"][1], "pick.approach", nonnegative=True)
 
     targets: dict[str, np.ndarray] = {}
     if "targets" in top:
@@ -124,6 +153,8 @@ def load_scene(name_or_path: str | Path) -> Scene:
         sampling_volume=volume,
         configurations=configurations,
         base_placement=base,
+        pick_approach=approach,
+        allowed_contacts=frozenset(allowed),
     )
 
 
@@ -155,7 +186,13 @@ def _read_robot(reader: Reader, node: yaml.Node, base_dir: Path) -> Robot:
 
 
 def place_base(robot: Robot, T_world_base: pin.SE3) -> None:
-    """Move the robot's base to ``T_world_base``: root joints, base frames and geometry."""
+    """Move the robot's base to ``T_world_base``: root joints, base frames and geometry.
+
+    Raises:
+        GeometryError: ``T_world_base`` is not a rigid motion (a scaled or mirrored
+            rotation, or not finite).
+    """
+    check_placement(T_world_base, f"{robot.name}'s base placement T_world_base")
     if T_world_base.isIdentity():
         return
     model = robot.model
@@ -173,9 +210,16 @@ def place_base(robot: Robot, T_world_base: pin.SE3) -> None:
 
 
 def add_frame(
-    reader: Reader, robot: Robot, node: yaml.Node, key: str, default_name: str, default_parent: str
+    reader: Reader,
+    robot: Robot,
+    node: yaml.Node,
+    key: str,
+    default_name: str,
+    default_parent: str,
+    base_dir: Path | None = None,
+    allowed: set[frozenset[str]] | None = None,
 ) -> str:
-    """Add the camera or tool frame; naming an existing frame with no offset reuses it.
+    """Add the camera or tool frame and its geometry; naming an existing frame with no offset reuses it.
 
     Args:
         reader: the file's reader.
@@ -184,11 +228,14 @@ def add_frame(
         key: ``"camera"`` or ``"tool"`` (named in errors).
         default_name: the frame's name when the entry gives none.
         default_parent: its parent frame when the entry gives none.
+        base_dir: the folder relative mesh files of its ``geometry`` are found from
+            (:mod:`dvc_pin.scene.attached`).
+        allowed: receives ``{frame, link}`` for each link of its ``touch_links``.
 
     Returns:
         The frame's name.
     """
-    keys = reader.mapping(node, key, optional=("name", "parent", "xyz", "rpy"))
+    keys = reader.mapping(node, key, optional=("name", "parent", "xyz", "rpy", "geometry", "touch_links"))
     name = reader.string(keys["name"][1], f"{key}.name") if "name" in keys else default_name
     parent = reader.string(keys["parent"][1], f"{key}.parent") if "parent" in keys else default_parent
     if not robot.model.existFrame(parent):
@@ -200,8 +247,26 @@ def add_frame(
     if robot.model.existFrame(name):
         if "xyz" in keys or "rpy" in keys or "parent" in keys:
             raise reader.error(node, f"{key}.name: the robot already has a frame {name!r}")
-        return name
-    robot.add_frame(name, parent, placement)
+    else:
+        robot.add_frame(name, parent, placement)
+    if "geometry" in keys:
+        items = read_attached(reader, keys["geometry"][1], key, base_dir or Path.cwd())
+        for item_name, T_frame_geometry, geometry, color in items:
+            try:
+                attach_geometry(robot, name, f"{name}/{item_name}", T_frame_geometry, geometry, color)
+            except DvcPinError as exc:
+                raise reader.error(keys["geometry"][1], f"{key}.geometry: {exc}") from None
+    if "touch_links" in keys:
+        links_node = keys["touch_links"][1]
+        if not isinstance(links_node, yaml.SequenceNode):
+            raise reader.error(links_node, f"{key}.touch_links must be a list of link names")
+        for i, link_node in enumerate(links_node.value):
+            link = reader.string(link_node, f"{key}.touch_links[{i}]")
+            if not robot.model.existFrame(link):
+                raise reader.error(link_node, f"{key}.touch_links: the robot has no link {link!r}; "
+                                              f"it has {', '.join(robot.frame_names)}")
+            if allowed is not None:
+                allowed.add(frozenset((name, link)))
     return name
 
 

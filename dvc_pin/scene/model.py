@@ -20,11 +20,21 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
-from dvc_pin.errors import SceneError
+from dvc_pin.errors import GeometryError, SceneError
 from dvc_pin.kinematics import Robot
-from dvc_pin.shapes import placement_digest, shape_digest, shape_from_spec, shape_spec
+from dvc_pin.shapes import (
+    check_placement,
+    check_shape,
+    placement_digest,
+    shape_digest,
+    shape_from_spec,
+    shape_spec,
+)
 
-__all__ = ["DEFAULT_COLOR", "KINDS", "Obstacle", "SamplingVolume", "Scene"]
+__all__ = [
+    "DEFAULT_COLOR", "KINDS", "Obstacle", "SamplingVolume", "Scene", "check_obstacle_geometry",
+    "checked_obstacles",
+]
 
 KINDS = ("box", "cylinder", "capsule", "sphere", "halfspace", "mesh")
 DEFAULT_COLOR = (0.55, 0.55, 0.6, 1.0)
@@ -53,8 +63,11 @@ class Obstacle:
     color: tuple[float, float, float, float] = DEFAULT_COLOR
 
     def __post_init__(self) -> None:
+        if not isinstance(self.name, str) or not self.name:
+            raise SceneError(f"an obstacle's name must be a non-empty string, got {self.name!r}")
         if self.kind not in KINDS:
             raise SceneError(f"obstacle {self.name!r}: kind {self.kind!r} is not one of {KINDS}")
+        check_obstacle_geometry(self.name, self.kind, self.geometry, self.placement)
 
     def digest(self) -> str:
         """sha256 (hex) of the obstacle's name, placement and shape as loaded.
@@ -78,9 +91,59 @@ class Obstacle:
         )
 
 
+# The coal shape kinds (dvc_pin.shapes.shape_kind) each obstacle kind may hold.
+_SHAPES_OF_KIND = {
+    "box": ("box",), "cylinder": ("cylinder",), "capsule": ("capsule",), "sphere": ("sphere",),
+    "halfspace": ("halfspace",), "mesh": ("convex", "mesh"),
+}
+
+
+def check_obstacle_geometry(name: str, kind: str, geometry: Any, placement: Any) -> None:
+    """Refuse an obstacle whose shape or pose cannot give true distances.
+
+    The shape must be a coal geometry of the obstacle's kind with positive, finite sizes
+    (a convex polytope spanning 3D, a mesh with finite vertices), and the placement a
+    rigid motion (:func:`dvc_pin.shapes.check_shape`, :func:`dvc_pin.shapes.check_placement`).
+
+    Raises:
+        GeometryError: naming the obstacle and what is allowed.
+    """
+    where = f"obstacle {name!r}"
+    found = check_shape(geometry, where)
+    if found not in _SHAPES_OF_KIND[kind]:
+        raise GeometryError(
+            f"{where}: a {kind} obstacle needs a coal {' or '.join(_SHAPES_OF_KIND[kind])} "
+            f"shape, got a {found} ({type(geometry).__name__})"
+        )
+    check_placement(placement, f"{where}: its placement T_world_obstacle")
+
+
 def _rebuild_obstacle(name: str, kind: str, size: dict[str, Any], homogeneous: np.ndarray,
                       spec: dict[str, Any], color: tuple[float, float, float, float]) -> Obstacle:
     return Obstacle(name, kind, size, pin.SE3(homogeneous), shape_from_spec(spec), color)
+
+
+def checked_obstacles(scene: Any) -> tuple[Any, ...]:
+    """The scene's obstacles, each shape and placement checked again.
+
+    A coal shape can be edited after an :class:`~dvc_pin.scene.Obstacle` checked it.
+
+    Raises:
+        GeometryError: an obstacle without a name, geometry or placement, or one whose
+            shape or placement cannot give true distances.
+    """
+    obstacles = tuple(scene.obstacles) if scene is not None else ()
+    for obstacle in obstacles:
+        name = getattr(obstacle, "name", None)
+        if not (isinstance(name, str) and hasattr(obstacle, "geometry") and hasattr(obstacle, "placement")):
+            raise GeometryError(f"a scene obstacle needs a name, a geometry and a placement (an "
+                                f"Obstacle), got {type(obstacle).__name__}")
+        if isinstance(obstacle, Obstacle):
+            check_obstacle_geometry(name, obstacle.kind, obstacle.geometry, obstacle.placement)
+        else:  # duck-typed: its shape and pose all the same
+            check_shape(obstacle.geometry, f"obstacle {name!r}")
+            check_placement(obstacle.placement, f"obstacle {name!r}")
+    return obstacles
 
 
 @dataclass(frozen=True)
@@ -126,6 +189,11 @@ class Scene:
         sampling_volume: a :class:`SamplingVolume`, or None.
         configurations: name -> joint configuration (nq,).
         base_placement: ``T_world_base``.
+        pick_approach: how far above a target :meth:`pick_pose` stops the tool [m] (the
+            file's ``pick.approach``).
+        allowed_contacts: pairs ``{frame, link}`` of names whose self-collision is not
+            checked (the ``touch_links`` of the camera's and the tool's geometry), on top
+            of the robot's SRDF.
 
     :meth:`fingerprint` (also :attr:`checksum`) says whether two scenes give the same
     collision verdicts; it is computed from the content, so a scene built in code has
@@ -142,6 +210,21 @@ class Scene:
     sampling_volume: SamplingVolume | None = None
     configurations: dict[str, np.ndarray] = field(default_factory=dict)
     base_placement: pin.SE3 = field(default_factory=pin.SE3.Identity)
+    pick_approach: float = 0.0
+    allowed_contacts: frozenset[frozenset[str]] = frozenset()
+
+    def __post_init__(self) -> None:
+        approach = self.pick_approach
+        if isinstance(approach, bool) or not isinstance(approach, (int, float)) or not (
+            np.isfinite(approach) and approach >= 0.0
+        ):
+            raise SceneError(f"pick_approach must be a finite distance >= 0 [m], got {approach!r}")
+        object.__setattr__(self, "pick_approach", float(approach))
+        check_placement(self.base_placement, f"scene {self.name!r}: base_placement T_world_base")
+        pairs = frozenset(frozenset(p) for p in self.allowed_contacts)
+        if any(len(p) != 2 or not all(isinstance(n, str) for n in p) for p in pairs):
+            raise SceneError("allowed_contacts must be pairs of two different frame or link names")
+        object.__setattr__(self, "allowed_contacts", pairs)
 
     def fingerprint(self) -> str:
         """sha256 (hex) of everything about the scene that a collision verdict depends on.
@@ -150,7 +233,8 @@ class Scene:
         collision geometry as loaded or edited in code, its joints and frames, so a moved
         base counts), the base placement, and every obstacle's name, placement and shape
         (:meth:`Obstacle.digest`: mesh vertices as loaded, so a changed mesh file counts
-        once the scene is reloaded), in order. Targets, named configurations, the
+        once the scene is reloaded), in order, and the contacts it allows (which
+        self-collision pairs go unchecked). Targets, named configurations, the
         sampling volume, colours and file names do not count: a roadmap's edges stay
         certified whatever they are.
         """
@@ -159,6 +243,7 @@ class Scene:
         h.update(placement_digest(self.base_placement))
         for obstacle in self.obstacles:
             h.update(bytes.fromhex(obstacle.digest()))
+        h.update(repr(sorted(sorted(pair) for pair in self.allowed_contacts)).encode())
         return h.hexdigest()
 
     @property
@@ -167,14 +252,17 @@ class Scene:
         return self.fingerprint()
 
     def pick_pose(self, target: Any) -> pin.SE3:
-        """The pick command for ``target``: the tool frame on the point, pointing straight down.
+        """The pick command for ``target``: the tool frame above the point, pointing straight down.
 
         ``T_world_tool`` with the tool's z (the camera's optical axis, in the bundled cell)
-        along world -z and its x along world -x, as in the scene's ``start``; solve it for
-        the joints with :func:`~dvc_pin.kinematics.solve_ik` on :attr:`tool_frame`.
+        along world -z and its x along world -x, as in the scene's ``start``, its origin
+        :attr:`pick_approach` above the target (``target + approach · ẑ_world``): the tool's
+        tip stops short of the surface by that distance, where a gripper or a suction cup
+        would close the gap. Solve it for the joints with
+        :func:`~dvc_pin.kinematics.solve_ik` on :attr:`tool_frame`.
         """
         point = np.asarray(target, dtype=float).reshape(3)
-        return pin.SE3(np.diag([-1.0, 1.0, -1.0]), point)
+        return pin.SE3(np.diag([-1.0, 1.0, -1.0]), point + np.array([0.0, 0.0, self.pick_approach]))
 
     def obstacle(self, name: str) -> Obstacle:
         """The obstacle called ``name``.
