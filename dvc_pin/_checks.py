@@ -15,7 +15,22 @@ import numpy as np
 
 from dvc_pin.errors import BadParameterError, DvcPinError
 
-__all__ = ["as_array", "as_bool", "as_count", "as_number"]
+__all__ = ["as_array", "as_bool", "as_count", "as_number", "shown"]
+
+
+def shown(value: Any, limit: int = 80) -> str:
+    """``repr(value)`` for a message, cut to ``limit`` characters.
+
+    An ``int`` beyond float range is named, not printed: its repr can run to thousands
+    of digits (and Python refuses to print more than 4300).
+    """
+    if isinstance(value, int) and not isinstance(value, bool) and abs(value) >= 10**30:
+        return f"an integer of about {value.bit_length() * 0.30103:.0f} digits (beyond float range)"
+    try:
+        text = repr(value)
+    except Exception:  # noqa: BLE001 - a value whose repr fails is still named by its type
+        text = f"<{type(value).__name__}>"
+    return text if len(text) <= limit else text[: limit - 3] + "..."
 
 
 def as_number(
@@ -35,13 +50,13 @@ def as_number(
     kind = "positive" if positive else "non-negative" if nonnegative else "finite"
     what = f"{name} must be a {kind} number" + (f" [{unit}]" if unit else "")
     if isinstance(value, (bool, np.bool_)) or isinstance(value, (str, bytes)):
-        raise error(f"{what}, got {value!r}")
+        raise error(f"{what}, got {shown(value)}")
     try:
         number = float(value)
     except (TypeError, ValueError, OverflowError):
-        raise error(f"{what}, got {value!r}") from None
+        raise error(f"{what}, got {shown(value)}") from None
     if not math.isfinite(number) or (positive and number <= 0) or (nonnegative and number < 0):
-        raise error(f"{what}, got {value!r}")
+        raise error(f"{what}, got {shown(value)}")
     return number
 
 
@@ -49,27 +64,37 @@ def as_bool(value: Any, name: str, *, error: type[DvcPinError] = BadParameterErr
     """``value`` if it is a ``bool`` (or numpy bool); a truthy string like ``"no"`` is refused."""
     if isinstance(value, (bool, np.bool_)):
         return bool(value)
-    raise error(f"{name} must be True or False, got {value!r}")
+    raise error(f"{name} must be True or False, got {shown(value)}")
 
 
 def as_count(
-    value: Any, name: str, *, minimum: int = 0, error: type[DvcPinError] = BadParameterError
+    value: Any,
+    name: str,
+    *,
+    minimum: int = 0,
+    maximum: int | None = None,
+    error: type[DvcPinError] = BadParameterError,
 ) -> int:
-    """``value`` as an int ``>= minimum`` (integral floats such as ``100.0`` are accepted)."""
+    """``value`` as an int ``>= minimum`` (and ``<= maximum`` when given).
+
+    Integral floats such as ``100.0`` are accepted; bools, strings and fractions are not.
+    """
+    allowed = f">= {minimum}" if maximum is None else f"in [{minimum}, {maximum}]"
+    message = f"{name} must be an integer {allowed}, got {shown(value)}"
     if isinstance(value, (bool, np.bool_, str, bytes)):
-        raise error(f"{name} must be an integer >= {minimum}, got {value!r}")
+        raise error(message)
     if isinstance(value, (int, np.integer)):
         count = int(value)
     else:
         try:
             number = float(value)
         except (TypeError, ValueError, OverflowError):
-            raise error(f"{name} must be an integer >= {minimum}, got {value!r}") from None
+            raise error(message) from None
         if not (math.isfinite(number) and number == int(number)):
-            raise error(f"{name} must be an integer >= {minimum}, got {value!r}")
+            raise error(message)
         count = int(number)
-    if count < minimum:
-        raise error(f"{name} must be an integer >= {minimum}, got {value!r}")
+    if count < minimum or (maximum is not None and count > maximum):
+        raise error(message)
     return count
 
 
@@ -87,7 +112,7 @@ def as_array(
     NaN and infinities.
     """
     if isinstance(value, (str, bytes)):
-        raise error(f"{name} must be an array of {what}, got the string {value!r}")
+        raise error(f"{name} must be an array of {what}, got the string {shown(value)}")
     try:
         arr = np.array(value, dtype=float)
     except (TypeError, ValueError, OverflowError) as exc:

@@ -101,3 +101,19 @@ class GeometryError(DvcPinError, ValueError):
     A negative or zero size, a scaled or mirrored rotation, NaN vertices, a flat mesh used
     as a solid, no geometry at all.
     """
+
+
+class UnknownSceneItemError(SceneError, KeyError):
+    """A target, configuration or other named item the scene does not have."""
+
+    def __init__(self, kind: str, name: object, known: Iterable[str], scene: str = ""):
+        self.kind = kind
+        self.name = name
+        self.known = tuple(known)
+        where = f"scene {scene!r}" if scene else "the scene"
+        super().__init__(
+            f"{where} has no {kind} {name!r}; it has {', '.join(map(repr, self.known)) or 'none'}"
+        )
+
+    def __str__(self) -> str:  # KeyError would quote the message
+        return str(self.args[0])

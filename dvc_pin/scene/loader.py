@@ -64,9 +64,9 @@ import pinocchio as pin
 import yaml
 
 from dvc_pin._resources import data_dir
-from dvc_pin.errors import DvcPinError, SceneError
+from dvc_pin.errors import DvcPinError
 from dvc_pin.kinematics import Robot, load_robot
-from dvc_pin.scene._yaml import Reader
+from dvc_pin.scene._yaml import Reader, find_scene_file, read_scene_text
 from dvc_pin.scene.model import Obstacle, SamplingVolume, Scene
 from dvc_pin.scene.shapes import read_obstacle
 
@@ -88,7 +88,7 @@ def load_scene(name_or_path: str | Path) -> Scene:
             an unknown robot (each message names the key and its line).
     """
     path = _find(name_or_path)
-    text = path.read_text()
+    text = read_scene_text(path)
     reader = Reader(text, path)
     top = reader.mapping(reader.root, "scene", required=("robot",), optional=_TOP_KEYS)
     name = reader.string(top["name"][1], "name") if "name" in top else path.stem
@@ -134,17 +134,7 @@ def load_scene(name_or_path: str | Path) -> Scene:
 
 def _find(name_or_path: str | Path) -> Path:
     """The scene file: ``name_or_path`` if it is a file, else the bundled scene of that name."""
-    key = str(name_or_path)
-    path = Path(name_or_path).expanduser()
-    if not path.is_file():
-        bundled = data_dir("scenes") / f"{key}.yaml"
-        if isinstance(name_or_path, str) and bundled.is_file():
-            path = bundled
-        else:
-            raise SceneError(
-                f"no scene {key!r}: not a file, and the bundled scenes are {', '.join(known_scenes())}"
-            )
-    return path.resolve()
+    return find_scene_file(name_or_path, data_dir("scenes"), known_scenes)
 
 
 def _read_robot(reader: Reader, node: yaml.Node, base_dir: Path) -> Robot:

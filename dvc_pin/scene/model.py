@@ -6,6 +6,7 @@ file (the format is documented in :mod:`dvc_pin.scene.loader`).
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -15,6 +16,7 @@ import pinocchio as pin
 
 from dvc_pin.errors import SceneError
 from dvc_pin.kinematics import Robot
+from dvc_pin.scene.items import NamedItems
 
 __all__ = ["DEFAULT_COLOR", "KINDS", "Obstacle", "SamplingVolume", "Scene"]
 
@@ -106,6 +108,15 @@ class Scene:
     configurations: dict[str, np.ndarray] = field(default_factory=dict)
     base_placement: pin.SE3 = field(default_factory=pin.SE3.Identity)
     checksum: str = ""
+
+    def __post_init__(self) -> None:
+        # a missing name raises UnknownSceneItemError listing the names the scene has
+        for kind, attr in (("target", "targets"), ("configuration", "configurations")):
+            items = getattr(self, attr)
+            if not isinstance(items, Mapping):
+                raise SceneError(f"scene {self.name!r}: {attr} must be a mapping of names, "
+                                 f"not {type(items).__name__}")
+            object.__setattr__(self, attr, NamedItems(items, kind=kind, scene=str(self.name)))
 
     def pick_pose(self, target: Any) -> pin.SE3:
         """The pick command for ``target``: the tool frame on the point, pointing straight down.
