@@ -105,11 +105,12 @@ def as_array(
     shape: tuple[int | None, ...] | None = None,
     error: type[DvcPinError] = BadParameterError,
     what: str = "numbers",
+    finite: bool = True,
 ) -> np.ndarray:
     """``value`` as a finite float array (of ``shape``; ``None`` in it matches any length).
 
     Ragged lists, strings, objects and integers beyond float range are refused, as are
-    NaN and infinities.
+    NaN and infinities (unless ``finite`` is False).
     """
     if isinstance(value, (str, bytes)):
         raise error(f"{name} must be an array of {what}, got the string {shown(value)}")
@@ -124,6 +125,6 @@ def as_array(
         dims = ", ".join("N" if n is None else str(n) for n in shape)
         wanted = f"({dims},)" if len(shape) == 1 else f"({dims})"
         raise error(f"{name} must have shape {wanted}, got shape {arr.shape}")
-    if not np.all(np.isfinite(arr)):
+    if finite and not np.all(np.isfinite(arr)):
         raise error(f"{name} must be finite, got {np.array2string(arr, threshold=12)}")
     return arr

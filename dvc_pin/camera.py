@@ -21,26 +21,26 @@ the frustum. Outside, ``d(p) <= 0``. This ``d`` is the clearance of Eq. (1).
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from functools import cached_property
 from typing import Any
 
 import numpy as np
 
+from dvc_pin._checks import as_number, shown
 from dvc_pin.errors import BadParameterError, BadTargetError
 
 __all__ = ["Frustum", "PinholeCamera"]
 
 
 def _pair(value: Any, name: str) -> tuple[float, float]:
+    if isinstance(value, (str, bytes)):
+        raise BadParameterError(f"{name} must be a pair of numbers, got {shown(value)}")
     try:
-        a, b = (float(v) for v in value)
+        a, b = value
     except (TypeError, ValueError):
-        raise BadParameterError(f"{name} must be a pair of numbers, got {value!r}") from None
-    if not (math.isfinite(a) and math.isfinite(b)):
-        raise BadParameterError(f"{name} must be finite, got {value!r}")
-    return a, b
+        raise BadParameterError(f"{name} must be a pair of numbers, got {shown(value)}") from None
+    return as_number(a, f"{name}[0]"), as_number(b, f"{name}[1]")
 
 
 @dataclass(frozen=True)
@@ -113,9 +113,7 @@ class PinholeCamera:
     far: float | None = None
 
     def __post_init__(self) -> None:
-        f = self.focal_length_mm
-        if not (isinstance(f, (int, float)) and math.isfinite(f) and f > 0):
-            raise BadParameterError(f"focal_length_mm must be a positive number [mm], got {f!r}")
+        f = as_number(self.focal_length_mm, "focal_length_mm", positive=True, unit="mm")
         sx, sy = _pair(self.pixels_per_mm, "pixels_per_mm")
         if sx <= 0 or sy <= 0:
             raise BadParameterError(
@@ -124,27 +122,33 @@ class PinholeCamera:
         ox, oy = _pair(self.principal_point, "principal_point")
         x0, x1 = _pair(self.x_range, "x_range")
         y0, y1 = _pair(self.y_range, "y_range")
-        m = self.margin_px
-        if not (isinstance(m, (int, float)) and math.isfinite(m) and m >= 0):
-            raise BadParameterError(f"margin_px must be a non-negative number [px], got {m!r}")
+        m = as_number(self.margin_px, "margin_px", nonnegative=True, unit="px")
         if not (x1 - x0 > 2 * m and y1 - y0 > 2 * m):
             raise BadParameterError(
                 f"the image x_range={self.x_range}, y_range={self.y_range} minus a margin of "
                 f"{m} px on each side is empty; need x_min + margin < x_max - margin (and y)"
             )
-        for name, value in (("near", self.near), ("far", self.far)):
-            if value is not None and not (
-                isinstance(value, (int, float)) and math.isfinite(value) and value > 0
-            ):
-                raise BadParameterError(f"{name} must be None or a positive depth [m], got {value!r}")
-        if self.near is not None and self.far is not None and not self.far > self.near:
-            raise BadParameterError(f"far ({self.far}) must be greater than near ({self.near})")
+        near, far = (None if v is None else as_number(v, f"{k} (None or a depth)", positive=True, unit="m")
+                     for k, v in (("near", self.near), ("far", self.far)))
+        if near is not None and far is not None and not far > near:
+            raise BadParameterError(f"far ({far}) must be greater than near ({near})")
+        object.__setattr__(self, "near", near)
+        object.__setattr__(self, "far", far)
         object.__setattr__(self, "pixels_per_mm", (sx, sy))
         object.__setattr__(self, "principal_point", (ox, oy))
         object.__setattr__(self, "x_range", (x0, x1))
         object.__setattr__(self, "y_range", (y0, y1))
         object.__setattr__(self, "focal_length_mm", float(f))
         object.__setattr__(self, "margin_px", float(m))
+        with np.errstate(all="ignore"):  # extreme intrinsics overflow: refused just below
+            frustum = self.frustum
+            unit = np.abs(np.linalg.norm(frustum.normals, axis=1) - 1.0) < 1e-9
+        if not (np.all(unit) and np.all(np.isfinite(frustum.offsets))):
+            raise BadParameterError(
+                f"focal_length_mm={f:g}, pixels_per_mm={self.pixels_per_mm} and the image "
+                f"x_range={self.x_range}, y_range={self.y_range} give no finite frustum "
+                "(a field of view too close to 0 or 180 degrees)"
+            )
 
     @classmethod
     def paper(cls, **overrides: Any) -> PinholeCamera:

@@ -43,3 +43,6 @@ def main(argv: list[str] | None = None) -> int:
     except DvcPinError as exc:
         print(f"dvc-pin {args.command}: error: {exc}", file=sys.stderr)
         return 2
+    except OSError as exc:  # a file or folder that cannot be read or written
+        print(f"dvc-pin {args.command}: error: {exc}", file=sys.stderr)
+        return 2

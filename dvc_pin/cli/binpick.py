@@ -13,13 +13,13 @@ optical axis) and ``path.json`` into the output folder.
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 import time
 from pathlib import Path
 
 import numpy as np
 
+from dvc_pin.cli._output import json_text, output_file, output_folder
 from dvc_pin.errors import BadParameterError, RoadmapFileError
 
 
@@ -97,6 +97,13 @@ def run(args: argparse.Namespace) -> int:
     t_all = time.perf_counter()
     if args.vertices < 2 or args.neighbours < 1:
         raise BadParameterError("--vertices must be >= 2 and --neighbours >= 1")
+    if args.workers is not None and args.workers < 1:
+        raise BadParameterError(f"--workers must be at least 1, got {args.workers}")
+    output_folder(args.out)  # refused now, not after the roadmap is built
+    if args.html is not None:
+        output_file(args.html, "--html")
+    if args.roadmap is not None:
+        output_file(args.roadmap, "--roadmap")
     scene = load_scene(args.scene)
     robot = scene.robot
     if args.start not in scene.configurations:
@@ -191,7 +198,7 @@ def run(args: argparse.Namespace) -> int:
     if getattr(args, "view", False) or getattr(args, "html", None):
         _meshcat(args, scene, camera, roadmap, result, q_start, target)
     if not result.success:
-        path_json.write_text(json.dumps(payload, indent=2))
+        path_json.write_text(json_text(payload))
         print(f"\nno path: {result.reason}")
         print(f"wrote {path_json}")
         return 1
@@ -219,7 +226,7 @@ def run(args: argparse.Namespace) -> int:
           "(the image centre is (0, 0))")
     timing = ", ".join(f"{k} {v:.3f} s" for k, v in result.timings.items())
     print(f"timings: {timing}")
-    path_json.write_text(json.dumps(payload, indent=2))
+    path_json.write_text(json_text(payload))
     _figure(np.concatenate(trajectory), [tr[0] for tr in trajectory] + [end_px], camera, result,
             png)
     print(f"wrote {png} and {path_json} ({time.perf_counter() - t_all:.1f} s in all)")

@@ -11,11 +11,10 @@ not, 2 on bad input.
 from __future__ import annotations
 
 import argparse
-import json
 
 import numpy as np
 
-from dvc_pin.errors import ConfigurationError
+from dvc_pin.cli._output import json_text, parse_numbers
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -46,20 +45,7 @@ def parse_configuration(text: str, configurations: dict, nq: int, name: str) -> 
     text = text.strip()
     if text in configurations:
         return np.asarray(configurations[text], dtype=float)
-    try:
-        values = (
-            json.loads(text) if text.startswith("[") else [float(v) for v in text.split(",") if v.strip()]
-        )
-    except ValueError:
-        known = ", ".join(configurations) or "none"
-        raise ConfigurationError(
-            f"{name} {text!r} is neither a named configuration of the scene ({known}) "
-            f"nor a list of {nq} numbers (JSON or comma-separated)"
-        ) from None
-    q = np.asarray(values, dtype=float)
-    if q.shape != (nq,):
-        raise ConfigurationError(f"{name} must have {nq} numbers, got {q.size}")
-    return q
+    return parse_numbers(text, nq, name, ", ".join(configurations) or "none")
 
 
 def _json_number(value: float) -> float | None:
@@ -101,7 +87,7 @@ def run(args: argparse.Namespace) -> int:
             else {"s": w.s, "q": w.q.tolist(), "pair": list(w.pair),
                   "clearance_m": _json_number(w.clearance)},
         }
-        print(json.dumps(out, indent=2, allow_nan=False))
+        print(json_text(out))
     else:
         verdict = "certified collision-free" if result.collision_free else f"NOT free: {result.reason}"
         print(f"{scene.name}: {robot.name}, {checker.n_channels} pairs checked")

@@ -16,6 +16,8 @@ from pathlib import Path
 import numpy as np
 
 from dvc_pin.camera import PinholeCamera
+from dvc_pin.cli._output import output_file, output_folder
+from dvc_pin.errors import BadParameterError
 from dvc_pin.kinematics import Robot, load_robot
 from dvc_pin.paper import PaperExperiment, paper_experiments
 from dvc_pin.visibility import VisibilityChecker, VisibilityResult
@@ -56,13 +58,17 @@ def _verdict(visible: bool) -> str:
 
 def run(args: argparse.Namespace) -> int:
     """Run the experiments, print the table, write the figures."""
+    out = output_folder(args.out)  # an existing file is refused before any work
+    if args.html is not None:
+        output_file(args.html, "--html")
+    if args.repeat < 1:
+        raise BadParameterError(f"--repeat must be at least 1, got {args.repeat}")
     robot = load_robot("irb6600")
     camera = PinholeCamera.paper()
     tight = VisibilityChecker(robot, camera, bound="tight", tolerance=args.tolerance)
     paper = VisibilityChecker(robot, camera, bound="paper", tolerance=args.tolerance)
     deriv = VisibilityChecker(robot, camera, bound="tight", tolerance=args.tolerance,
                               derivative_test=True)
-    out = Path(args.out)
     if not args.no_figures:
         out.mkdir(parents=True, exist_ok=True)
     print("Dynamic visibility checking, paper §V-A: IRB6600-225/2.55, camera = tool0, "

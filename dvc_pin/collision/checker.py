@@ -72,11 +72,11 @@ from dvc_pin.certifier.reasons import collision_reason
 from dvc_pin.collision.bounds import PROVIDERS
 from dvc_pin.collision.cache import CACHE_SIZE, EndpointCache
 from dvc_pin.collision.distances import PairDistances, new_geometry_data
+from dvc_pin.collision.options import check_options, check_waypoints
 from dvc_pin.collision.pair_travel import PairTravel
 from dvc_pin.collision.pairs import RobotGeometries, collision_pairs, srdf_disabled_pairs
 from dvc_pin.collision.provider import CollisionProvider
 from dvc_pin.collision.results import CollisionResult, CollisionWitness
-from dvc_pin.errors import BadParameterError
 from dvc_pin.kinematics import Robot
 
 __all__ = ["CollisionChecker"]
@@ -144,16 +144,11 @@ class CollisionChecker:
         convex_hulls: bool = True,
         try_tight: float = 0.0,
     ):
-        if bound not in PROVIDERS:
-            raise BadParameterError(f"bound must be one of {tuple(PROVIDERS)}, got {bound!r}")
-        if not (np.isfinite(padding) and padding >= 0):
-            raise BadParameterError(f"padding must be a non-negative number [m], got {padding!r}")
-        if not (np.isfinite(tolerance) and tolerance > 0):
-            raise BadParameterError(f"tolerance must be a positive number [m], got {tolerance!r}")
-        if int(max_evaluations) < 1:
-            raise BadParameterError(f"max_evaluations must be at least 1, got {max_evaluations!r}")
-        if not (np.isfinite(try_tight) and 0 <= try_tight <= 1):
-            raise BadParameterError(f"try_tight must be a number in [0, 1], got {try_tight!r}")
+        padding, tolerance, max_evaluations, try_tight = check_options(
+            robot, scene, bound=bound, padding=padding, tolerance=tolerance,
+            max_evaluations=max_evaluations, try_tight=try_tight, srdf=srdf,
+            flags={"self_collision": self_collision, "convex_hulls": convex_hulls},
+        )
         self.robot = robot
         self.scene = scene
         self.self_collision = bool(self_collision)
@@ -278,9 +273,7 @@ class CollisionChecker:
 
     def check_path(self, waypoints: Any) -> list[CollisionResult]:
         """Check each segment of a path; stops after the first that is not free."""
-        waypoints = np.asarray(waypoints, dtype=float)
-        if waypoints.ndim != 2 or len(waypoints) < 2:
-            raise BadParameterError("waypoints must be an (M >= 2, nq) array")
+        waypoints = check_waypoints(waypoints, self.robot.nq)
         results = []
         for q_a, q_b in zip(waypoints[:-1], waypoints[1:], strict=True):
             results.append(self.check(q_a, q_b))

@@ -30,8 +30,10 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
+from dvc_pin._checks import as_count, as_number
 from dvc_pin.errors import BadParameterError, IKError
 from dvc_pin.kinematics.robot import Robot
+from dvc_pin.shapes import check_placement
 
 __all__ = ["IKResult", "solve_ik"]
 
@@ -124,7 +126,8 @@ def solve_ik(
 
     Raises:
         IKError: no attempt converged; the message names the best residual reached.
-        BadParameterError: a tolerance, budget or pose that is not usable.
+        BadParameterError: a tolerance, budget, seed or pose that is not usable.
+        GeometryError: a ``target_pose`` that is not finite or whose rotation is not one.
         ConfigurationError: ``q_init`` of the wrong shape or not finite.
         UnknownFrameError: ``frame`` is not in the model.
     """
@@ -132,22 +135,17 @@ def solve_ik(
         raise BadParameterError(
             f"target_pose must be a pinocchio.SE3 (T_base_frame), not {type(target_pose).__name__}"
         )
-    if not np.all(np.isfinite(target_pose.homogeneous)):
-        raise BadParameterError("target_pose is not finite")
-    for name, value in (
-        ("position_tolerance", position_tolerance),
-        ("rotation_tolerance", rotation_tolerance),
-        ("max_step", max_step),
-    ):
-        if not (np.isfinite(value) and value > 0):
-            raise BadParameterError(f"{name} must be a positive number, got {value!r}")
-    if not (np.isfinite(damping) and damping >= 0):
-        raise BadParameterError(f"damping must be a non-negative number, got {damping!r}")
-    if int(max_iterations) < 1 or int(restarts) < 0:
-        raise BadParameterError(
-            "max_iterations must be >= 1 and restarts >= 0, "
-            f"got {max_iterations!r} and {restarts!r}"
-        )
+    check_placement(target_pose, "target_pose")  # finite, and a rotation (GeometryError)
+    position_tolerance = as_number(position_tolerance, "position_tolerance", positive=True, unit="m")
+    rotation_tolerance = as_number(rotation_tolerance, "rotation_tolerance", positive=True, unit="rad")
+    max_step = as_number(max_step, "max_step", positive=True, unit="rad")
+    damping = as_number(damping, "damping", nonnegative=True)
+    max_iterations = as_count(max_iterations, "max_iterations", minimum=1, maximum=10**7)
+    restarts = as_count(restarts, "restarts", minimum=0, maximum=10**6)
+    if seed is not None:
+        seed = as_count(seed, "seed (None or an integer >= 0)", minimum=0)
+    if not isinstance(robot, Robot):
+        raise BadParameterError(f"robot must be a dvc_pin Robot, not {type(robot).__name__}")
     frame_id = robot.frame_id(frame)
     q0 = robot.check_q(q_init, name="q_init")
     lower, upper = robot.lower, robot.upper

@@ -29,7 +29,7 @@ from typing import TYPE_CHECKING, Any
 import networkx as nx
 import numpy as np
 
-from dvc_pin.errors import BadParameterError, BadTargetError
+from dvc_pin.planning.arguments import QueryArguments
 from dvc_pin.planning.protocols import (
     ReportsClearance,
     SegmentCollision,
@@ -173,19 +173,17 @@ class Query:
         robot = roadmap.robot
         self.q_start = robot.check_q(q_start, within_limits=True, name="q_start")
         self.q_goal = robot.check_q(q_goal, within_limits=True, name="q_goal")
-        target = np.asarray(target, dtype=float)
-        if target.shape != (3,) or not np.all(np.isfinite(target)):
-            raise BadTargetError(f"target must be a finite 3-vector [m] in the world frame, got {target!r}")
-        if replan not in ("paper", "restart"):
-            raise BadParameterError(f"replan must be 'paper' or 'restart', got {replan!r}")
-        k_connect = int(k_connect or roadmap.params.get("k_neighbours", 10))
-        if k_connect < 1:
-            raise BadParameterError(f"k_connect must be at least 1, got {k_connect}")
+        args = QueryArguments.check(
+            target, visibility_checker, replan=replan, k_connect=k_connect,
+            max_dijkstra_calls=max_dijkstra_calls,
+            k_default=int(roadmap.params.get("k_neighbours", 10)),
+        )
         self.roadmap = roadmap
-        self.target = target
+        self.target = args.target
         self.visibility_checker = visibility_checker
-        self.replan = replan
-        self.k_connect = k_connect
+        self.replan = args.replan
+        self.k_connect = args.k_connect
+        max_dijkstra_calls = args.max_dijkstra_calls
         self._limit = np.inf if max_dijkstra_calls is None else int(max_dijkstra_calls)
         self.checked: list[EdgeVerdict] = []
         self.collision: dict[EdgeKey, SegmentCollision] = {}

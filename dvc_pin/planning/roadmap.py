@@ -40,8 +40,9 @@ import networkx as nx
 import numpy as np
 from scipy.spatial import cKDTree
 
-from dvc_pin.errors import BadParameterError, RoadmapFileError
+from dvc_pin.errors import RoadmapFileError
 from dvc_pin.planning import storage
+from dvc_pin.planning.arguments import BuildArguments, check_save_path
 from dvc_pin.planning.graph import (
     candidate_pairs,
     edge_graph,
@@ -207,21 +208,20 @@ class Roadmap:
             The roadmap.
 
         Raises:
-            BadParameterError: bad counts, an unknown sampler, or a volume the sampler
-                cannot fill with valid vertices.
+            BadParameterError: bad counts or flags (:mod:`~dvc_pin.planning.arguments`),
+                an unknown sampler, an executor that is not a
+                ``concurrent.futures.Executor``, or a volume the sampler cannot fill with
+                valid vertices.
         """
         t0 = time.perf_counter()
-        n_vertices = int(n_vertices)
-        k_neighbours = int(k_neighbours)
-        if n_vertices < 2:
-            raise BadParameterError(f"n_vertices must be at least 2, got {n_vertices}")
-        if k_neighbours < 1:
-            raise BadParameterError(f"k_neighbours must be at least 1, got {k_neighbours}")
+        args = BuildArguments.check(
+            robot, scene, collision_checker, n_vertices=n_vertices, k_neighbours=k_neighbours, seed=seed,
+            lazy=lazy, executor=executor, progress=progress, max_samples=max_samples,
+            workers=workers,
+        )
+        n_vertices, k_neighbours, seed, lazy = args.n_vertices, args.k_neighbours, args.seed, args.lazy
+        workers, max_samples, progress = args.workers, args.max_samples, args.progress
         sampler_name, sample = resolve_sampler(sampler)
-        if not lazy and workers is not None and int(workers) < 1:
-            raise BadParameterError(f"workers must be at least 1, got {workers!r}")
-        if max_samples is None:
-            max_samples = max(1000 * n_vertices, 10**6)
         rng = np.random.default_rng(seed)
 
         # 1. vertices
@@ -263,7 +263,11 @@ class Roadmap:
 
         Returns:
             The path written.
+
+        Raises:
+            RoadmapFileError: ``path`` is a folder, lies below a file, or cannot be written.
         """
+        path = check_save_path(path)
         with self._locks.graph.reading():
             arrays = graph_to_arrays(self.vertices, self.graph)
         meta = {
@@ -276,7 +280,10 @@ class Roadmap:
             "params": self.params,
             "stats": asdict(self.stats),
         }
-        return storage.write_roadmap_file(Path(path), arrays, meta)
+        try:
+            return storage.write_roadmap_file(path, arrays, meta)
+        except OSError as exc:
+            raise RoadmapFileError(f"cannot save the roadmap to {str(path)!r}: {exc}") from None
 
     @classmethod
     def load(

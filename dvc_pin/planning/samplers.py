@@ -34,6 +34,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from dvc_pin.errors import BadParameterError, IKError
+from dvc_pin.planning.arguments import sampled_candidates
 from dvc_pin.planning.protocols import CollisionChecking, Sampler
 
 if TYPE_CHECKING:
@@ -170,11 +171,14 @@ def draw_vertices(
                 f"the {name!r} sampler found only {len(vertices)} valid vertices of "
                 f"{n_vertices} in {drawn} draws: is the sampling volume reachable and free?"
             )
-        raw: Any
-        raw, n_drawn = sample(robot, scene, rng, batch)
-        candidates = np.asarray(raw, dtype=float).reshape(-1, robot.nq)
-        drawn += int(n_drawn)
-        outside += int(n_drawn) - len(candidates)
+        answer: Any = sample(robot, scene, rng, batch)
+        if not (isinstance(answer, tuple) and len(answer) == 2):
+            raise BadParameterError(
+                f"the {name!r} sampler must return (candidates, drawn), got {type(answer).__name__}"
+            )
+        candidates, n_drawn = sampled_candidates(answer[0], answer[1], robot.nq, name)
+        drawn += n_drawn
+        outside += n_drawn - len(candidates)
         for q in candidates:
             if len(vertices) == n_vertices:
                 break
