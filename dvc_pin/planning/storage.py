@@ -15,7 +15,9 @@ import hashlib
 import io
 import json
 import os
+import struct
 import zipfile
+import zlib
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -131,6 +133,15 @@ def write_roadmap_file(path: Path, arrays: dict[str, np.ndarray], meta: dict[str
     return path
 
 
+# what zipfile, zlib, numpy and json raise on a damaged file: a flipped bit in the zip
+# directory can claim another zip version (NotImplementedError), encryption
+# (RuntimeError), a bad compressed stream (zlib.error) or a bad header (struct.error)
+_CORRUPT_FILE_ERRORS = (
+    zipfile.BadZipFile, zlib.error, struct.error, OSError, ValueError, KeyError, EOFError,
+    NotImplementedError, RuntimeError, RecursionError, OverflowError, MemoryError,
+)
+
+
 def read_roadmap_file(path: Path) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
     """The arrays and the ``meta`` record (without its payload hash) of a roadmap file.
 
@@ -143,15 +154,15 @@ def read_roadmap_file(path: Path) -> tuple[dict[str, np.ndarray], dict[str, Any]
         with np.load(path, allow_pickle=False) as data:
             arrays = {name: np.array(data[name]) for name in data.files if name != "meta"}
             meta = json.loads(bytes(data["meta"]).decode())
-    except (zipfile.BadZipFile, OSError, ValueError, KeyError, EOFError, UnicodeDecodeError) as exc:
+    except _CORRUPT_FILE_ERRORS as exc:
         raise RoadmapFileError(
             f"roadmap file {str(path)!r} is truncated or corrupt ({type(exc).__name__}: {exc}); "
             "rebuild it"
         ) from None
-    if meta.get("format") != FORMAT:
+    if not isinstance(meta, dict) or meta.get("format") != FORMAT:
         raise RoadmapFileError(
             f"{str(path)!r} is not a dvc_pin roadmap of format {FORMAT!r} "
-            f"(found {meta.get('format')!r})"
+            f"(found {meta.get('format') if isinstance(meta, dict) else type(meta).__name__!r})"
         )
     stored_hash = meta.pop("payload_sha256", None)
     if stored_hash != _payload_hash(arrays, meta):
