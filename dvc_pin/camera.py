@@ -27,7 +27,7 @@ from typing import Any
 
 import numpy as np
 
-from dvc_pin._checks import as_number, shown
+from dvc_pin._checks import as_array, as_number, shown
 from dvc_pin.errors import BadParameterError, BadTargetError
 
 __all__ = ["Frustum", "PinholeCamera"]
@@ -41,6 +41,14 @@ def _pair(value: Any, name: str) -> tuple[float, float]:
     except (TypeError, ValueError):
         raise BadParameterError(f"{name} must be a pair of numbers, got {shown(value)}") from None
     return as_number(a, f"{name}[0]"), as_number(b, f"{name}[1]")
+
+
+def _points(p_cam: Any) -> np.ndarray:
+    """``p_cam`` as a ``(3,)`` or ``(N, 3)`` float array (NaN allowed: it has no image)."""
+    p = as_array(p_cam, "p_cam", error=BadTargetError, what="points (x, y, z) [m]", finite=False)
+    if p.shape[-1:] != (3,) or p.ndim > 2:
+        raise BadTargetError(f"p_cam must have shape (3,) or (N, 3), got {p.shape}")
+    return p
 
 
 @dataclass(frozen=True)
@@ -64,9 +72,7 @@ class Frustum:
         Positive inside (and then equal to the distance to the frustum's boundary),
         ``<= 0`` outside. Accepts one point ``(3,)`` or a batch ``(N, 3)``.
         """
-        p = np.asarray(p_cam, dtype=float)
-        if p.shape[-1:] != (3,) or p.ndim > 2:
-            raise BadTargetError(f"p_cam must have shape (3,) or (N, 3), got {p.shape}")
+        p = _points(p_cam)
         d = p @ self.normals.T - self.offsets
         if p.ndim == 1:
             return float(d.min())
@@ -74,8 +80,7 @@ class Frustum:
 
     def face_distances(self, p_cam: Any) -> np.ndarray:
         """The signed distance to each face, ``(K,)`` or ``(N, K)`` [m]."""
-        p = np.asarray(p_cam, dtype=float)
-        return p @ self.normals.T - self.offsets
+        return _points(p_cam) @ self.normals.T - self.offsets
 
     def contains(self, p_cam: Any) -> bool | np.ndarray:
         """True where the point is strictly inside (clearance > 0)."""
@@ -193,9 +198,7 @@ class PinholeCamera:
         Accepts ``(3,)`` (returns ``(2,)``) or ``(N, 3)`` (returns ``(N, 2)``). Points
         at or behind the pinhole (``Z <= 0``) have no image: their row is NaN.
         """
-        p = np.asarray(p_cam, dtype=float)
-        if p.shape[-1:] != (3,) or p.ndim > 2:
-            raise BadTargetError(f"p_cam must have shape (3,) or (N, 3), got {p.shape}")
+        p = _points(p_cam)
         fx, fy = self.focal_px
         ox, oy = self.principal_point
         z = p[..., 2]
@@ -208,6 +211,7 @@ class PinholeCamera:
 
     def ray(self, x_i: float, y_i: float) -> np.ndarray:
         """The point ``(X/Z, Y/Z, 1)`` of the ray through pixel ``(x_i, y_i)`` (inverse of Eq. 2–3)."""
+        x_i, y_i = as_number(x_i, "x_i", unit="px"), as_number(y_i, "y_i", unit="px")
         fx, fy = self.focal_px
         ox, oy = self.principal_point
         return np.array([-(x_i - ox) / fx, -(y_i - oy) / fy, 1.0])

@@ -58,6 +58,9 @@ def find_scene_file(name_or_path: Any, bundled_dir: Path, known: Callable[[], li
         raise SceneError(f"{key!r} is not a usable scene name or path")
     try:
         path = Path(key).expanduser()
+    except RuntimeError:  # "~someone" without a home directory: taken literally
+        path = Path(key)
+    try:
         if path.is_dir():
             raise SceneError(f"{path}: is a folder; give the path of a scene's YAML file")
         if path.is_file():

@@ -183,7 +183,7 @@ class VisibilityChecker:
         """``(n, 2)`` image points [px] at ``n`` evenly spaced ``s`` in [0, 1] (NaN behind)."""
         q_a = self.robot.check_q(q_a, name="q_a")
         q_b = self.robot.check_q(q_b, name="q_b")
-        n = as_count(n, "n", minimum=2)
+        n = as_count(n, "n", minimum=2, maximum=10**7)
         s = np.linspace(0.0, 1.0, n)
         qs = q_a + s[:, None] * (q_b - q_a)
         return self.camera.project(self.target_in_camera_batch(qs, target))
