@@ -43,9 +43,9 @@ def _pair(value: Any, name: str) -> tuple[float, float]:
     return as_number(a, f"{name}[0]"), as_number(b, f"{name}[1]")
 
 
-def _points(p_cam: Any) -> np.ndarray:
-    """``p_cam`` as a ``(3,)`` or ``(N, 3)`` float array (NaN allowed: it has no image)."""
-    p = as_array(p_cam, "p_cam", error=BadTargetError, what="points (x, y, z) [m]", finite=False)
+def _points(p_cam: Any, *, finite: bool = True) -> np.ndarray:
+    """``p_cam`` as a ``(3,)`` or ``(N, 3)`` float array (finite unless ``finite`` is False)."""
+    p = as_array(p_cam, "p_cam", error=BadTargetError, what="points (x, y, z) [m]", finite=finite)
     if p.shape[-1:] != (3,) or p.ndim > 2:
         raise BadTargetError(f"p_cam must have shape (3,) or (N, 3), got {p.shape}")
     return p
@@ -198,15 +198,15 @@ class PinholeCamera:
         Accepts ``(3,)`` (returns ``(2,)``) or ``(N, 3)`` (returns ``(N, 2)``). Points
         at or behind the pinhole (``Z <= 0``) have no image: their row is NaN.
         """
-        p = _points(p_cam)
+        p = _points(p_cam, finite=False)
         fx, fy = self.focal_px
         ox, oy = self.principal_point
         z = p[..., 2]
-        with np.errstate(divide="ignore", invalid="ignore"):
+        with np.errstate(all="ignore"):  # NaN and infinite points give NaN or ±inf pixels
             inv = np.where(z > 0, 1.0 / np.where(z > 0, z, 1.0), np.nan)
-        out = np.empty(p.shape[:-1] + (2,))
-        out[..., 0] = -fx * p[..., 0] * inv + ox
-        out[..., 1] = -fy * p[..., 1] * inv + oy
+            out = np.empty(p.shape[:-1] + (2,))
+            out[..., 0] = -fx * p[..., 0] * inv + ox
+            out[..., 1] = -fy * p[..., 1] * inv + oy
         return out
 
     def ray(self, x_i: float, y_i: float) -> np.ndarray:

@@ -173,6 +173,8 @@ def test_camera_parameters(kwargs, pattern):
         ({"q_init": [HUGE] * 6}, ConfigurationError, r"q_init must be a sequence of 6 numbers"),
         ({"target_pose": pin.SE3(100 * np.eye(3), np.zeros(3))}, GeometryError,
          r"target_pose: the placement's rotation is not a rotation"),
+        ({"target_pose": pin.SE3(np.eye(3), np.array([450.0, 0.0, 0.0]))}, BadParameterError,
+         r"target_pose is 450 m from the base .* millimetres\? dvc_pin works in metres"),
     ],
 )
 def test_solve_ik_arguments(cell, kwargs, error, pattern):
@@ -379,3 +381,27 @@ def test_executor_of_another_kind_is_refused_before_work(cell):
                               k_neighbours=2, executor=pool, progress=False)
     assert built.graph.number_of_nodes() == 4
 
+
+
+def test_robot_and_roadmap_loading_arguments(cell, tmp_path):
+    from dvc_pin import load_robot
+
+    robot, scene = cell["robot"], cell["scene"]
+    with pytest.raises(BadParameterError, match=r"a robot is a name \(.*irb6600.*\) or the path "
+                                                 r"of a URDF file, not NoneType"):
+        load_robot(None)  # type: ignore[arg-type]
+    with pytest.raises(BadParameterError, match="package_dirs must be a list of folders"):
+        load_robot("irb6600", package_dirs="/opt/ros")  # type: ignore[arg-type]
+    copy = robot.copy()
+    with pytest.raises(BadParameterError, match="a frame's name must be a non-empty string, got 3"):
+        copy.add_frame(3, "tool0", pin.SE3.Identity())  # type: ignore[arg-type]
+    with pytest.raises(BadParameterError, match=r"rng must be a numpy.random.Generator"):
+        robot.random_configuration(0)  # type: ignore[arg-type]
+    with pytest.raises(RoadmapFileError, match="loaded from a file path, not NoneType"):
+        Roadmap.load(None, robot, scene)  # type: ignore[arg-type]
+    path = cell["roadmap"].save(tmp_path / "r.npz")
+    with pytest.raises(BadParameterError, match="robot must be a dvc_pin Robot"):
+        Roadmap.load(path, "ur5", scene)  # type: ignore[arg-type]
+    with pytest.raises(BadParameterError, match="collision_checker must be a CollisionChecker"):
+        Roadmap.load(path, robot, scene, collision_checker=object())  # type: ignore[arg-type]
+    assert Roadmap.load(path, robot, scene).graph.number_of_nodes() == 12

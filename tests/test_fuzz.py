@@ -451,3 +451,28 @@ def test_fuzz_roadmap_save(where):
         written = _answer_or_dvc_pin_error(roadmap.save, path)
         if written is not None:
             assert Path(written).is_file()
+
+
+@settings(FUZZ, max_examples=max(1, EXAMPLES // 3))
+@given(st.data())
+def test_fuzz_roadmap_load(data):
+    cell = _cell()
+    with tempfile.TemporaryDirectory() as folder:
+        path = cell["roadmap"].save(Path(folder) / "r.npz")
+        valid = {"path": path, "robot": cell["robot"], "scene": cell["scene"],
+                 "collision_checker": None}
+        spoilers = {"path": st.one_of(bad_scalar, st.just(folder), st.just(Path(folder) / "no")),
+                    "robot": bad_scalar, "scene": bad_scalar,
+                    "collision_checker": st.one_of(bad_scalar, st.just(cell["visibility"]))}
+        a = _maybe_spoil(data, valid, spoilers)
+        if isinstance(a["path"], str) and a["path"] != folder:
+            a["path"] = Path(folder) / a["path"]
+        if data.draw(st.booleans(), label="damage"):
+            raw = bytearray(path.read_bytes())
+            at = data.draw(st.integers(0, len(raw) - 1), label="byte")
+            raw[at] ^= 1 << data.draw(st.integers(0, 7), label="bit")
+            path.write_bytes(bytes(raw))
+        loaded = _answer_or_dvc_pin_error(Roadmap.load, a["path"], a["robot"], a["scene"],
+                                          collision_checker=a["collision_checker"])
+    if loaded is not None:
+        assert loaded.graph.number_of_nodes() == len(cell["roadmap"].vertices)

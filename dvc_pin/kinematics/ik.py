@@ -35,7 +35,9 @@ from dvc_pin.errors import BadParameterError, IKError
 from dvc_pin.kinematics.robot import Robot
 from dvc_pin.shapes import check_placement
 
-__all__ = ["IKResult", "solve_ik"]
+__all__ = ["MAX_POSE_DISTANCE", "IKResult", "solve_ik"]
+
+MAX_POSE_DISTANCE = 100.0  # [m] farther poses are refused as a likely unit mistake
 
 
 @dataclass(frozen=True)
@@ -136,6 +138,12 @@ def solve_ik(
             f"target_pose must be a pinocchio.SE3 (T_base_frame), not {type(target_pose).__name__}"
         )
     check_placement(target_pose, "target_pose")  # finite, and a rotation (GeometryError)
+    distance = float(np.linalg.norm(np.clip(target_pose.translation, -1e100, 1e100)))
+    if distance > MAX_POSE_DISTANCE:
+        raise BadParameterError(
+            f"target_pose is {distance:.4g} m from the base (more than {MAX_POSE_DISTANCE:g} m): "
+            "millimetres? dvc_pin works in metres"
+        )
     position_tolerance = as_number(position_tolerance, "position_tolerance", positive=True, unit="m")
     rotation_tolerance = as_number(rotation_tolerance, "rotation_tolerance", positive=True, unit="rad")
     max_step = as_number(max_step, "max_step", positive=True, unit="rad")

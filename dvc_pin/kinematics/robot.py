@@ -195,6 +195,8 @@ class Robot:
             raise BadParameterError(
                 f"placement must be a pinocchio.SE3 (T_parent_new), not {type(placement).__name__}"
             )
+        if not isinstance(name, str) or not name:
+            raise BadParameterError(f"a frame's name must be a non-empty string, got {name!r}")
         check_placement(placement, f"frame {name!r} on {parent_frame!r}")  # a rigid motion
         if self.model.existFrame(name):
             raise BadParameterError(f"frame {name!r} exists already; choose another name")
@@ -254,6 +256,11 @@ class Robot:
 
     def random_configuration(self, rng: np.random.Generator) -> np.ndarray:
         """A configuration drawn uniformly within the joint limits."""
+        if not isinstance(rng, np.random.Generator):
+            raise BadParameterError(
+                f"rng must be a numpy.random.Generator (numpy.random.default_rng(seed)), "
+                f"not {type(rng).__name__}"
+            )
         return rng.uniform(self.model.lowerPositionLimit, self.model.upperPositionLimit)
 
     # --------------------------------------------------------------- kinematics

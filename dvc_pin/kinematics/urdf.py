@@ -8,6 +8,7 @@ mesh) is reported by name as a :class:`~dvc_pin.errors.BadUrdfError`.
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 from typing import Any
 
@@ -15,7 +16,13 @@ import numpy as np
 import pinocchio as pin
 
 from dvc_pin._resources import data_dir, example_robot_data_share
-from dvc_pin.errors import BadUrdfError, GeometryError, MissingPackageError, UnknownRobotError
+from dvc_pin.errors import (
+    BadParameterError,
+    BadUrdfError,
+    GeometryError,
+    MissingPackageError,
+    UnknownRobotError,
+)
 from dvc_pin.kinematics.robot import Robot
 from dvc_pin.shapes import check_shape
 
@@ -174,6 +181,15 @@ def load_robot(name_or_path: str | Path, *, package_dirs: list[str] | None = Non
         BadUrdfError: a malformed URDF, a moving joint without limits, a mesh that
             cannot be found, or an unsupported joint type.
     """
+    if not isinstance(name_or_path, (str, os.PathLike)):
+        raise BadParameterError(
+            f"a robot is a name ({', '.join(known_robots())}) or the path of a URDF file, "
+            f"not {type(name_or_path).__name__}"
+        )
+    if isinstance(package_dirs, (str, os.PathLike)) or not all(
+        isinstance(p, (str, os.PathLike)) for p in (package_dirs or ())
+    ):
+        raise BadParameterError(f"package_dirs must be a list of folders, got {package_dirs!r}")
     extra = tuple(str(Path(p)) for p in (package_dirs or ()))
     srdf: Path | None = None
     bundled = _bundled_robots()

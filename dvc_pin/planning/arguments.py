@@ -32,6 +32,7 @@ __all__ = [
     "BuildArguments",
     "QueryArguments",
     "check_checker",
+    "check_load_arguments",
     "check_robot",
     "check_scene",
     "check_save_path",
@@ -228,6 +229,22 @@ def check_save_path(path: Any) -> Path:
                 f"cannot save the roadmap to {str(target)!r}: {str(parent)!r} is a file, not a folder"
             )
     return target
+
+
+def check_load_arguments(path: Any, robot: Any, scene: Any, collision_checker: Any) -> Path:
+    """The file of :meth:`Roadmap.load <dvc_pin.planning.Roadmap.load>`, its other arguments checked.
+
+    Raises:
+        RoadmapFileError: ``path`` is not a path.
+        BadParameterError: a robot, scene or collision checker of the wrong kind.
+    """
+    if not isinstance(path, (str, os.PathLike)):
+        raise RoadmapFileError(f"a roadmap is loaded from a file path, not {type(path).__name__}")
+    check_robot(robot)
+    check_scene(scene)
+    if collision_checker is not None:
+        check_checker(collision_checker, "collision_checker")
+    return Path(os.fspath(path))
 
 
 def sampled_candidates(raw: Any, drawn: Any, nq: int, name: str) -> tuple[np.ndarray, int]:

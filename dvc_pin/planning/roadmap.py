@@ -42,7 +42,7 @@ from scipy.spatial import cKDTree
 
 from dvc_pin.errors import RoadmapFileError
 from dvc_pin.planning import storage
-from dvc_pin.planning.arguments import BuildArguments, check_save_path
+from dvc_pin.planning.arguments import BuildArguments, check_load_arguments, check_save_path
 from dvc_pin.planning.graph import (
     candidate_pairs,
     edge_graph,
@@ -307,7 +307,7 @@ class Roadmap:
             RoadmapFileError: missing, truncated or corrupt file; or built for another
                 robot, scene, or collision-checker setting.
         """
-        path = Path(path)
+        path = check_load_arguments(path, robot, scene, collision_checker)
         arrays, meta = storage.read_roadmap_file(path)
         storage.check_built_for(meta, path, robot, scene)
         params = meta["params"]
