@@ -168,7 +168,8 @@ def test_fuzz_visibility_checker(data):
         derivative_test=a["derivative_test"])
     if checker is None:
         return
-    result = _answer_or_dvc_pin_error(checker.check, a["q_a"], a["q_b"], a["target"])
+    result = _answer_or_dvc_pin_error(checker.check, a["q_a"], a["q_b"], a["target"],
+                                      record=a["record"])
     if result is not None:
         assert isinstance(result.visible, bool) and result.evaluations >= 0
         assert result.visible or result.reason
@@ -190,8 +191,9 @@ def test_fuzz_collision_checker(data):
     q_b = _near(data, q_a, "q_b")
     valid = {"padding": 0.0, "tolerance": 1e-6, "max_evaluations": 3000, "bound": "tight",
              "try_tight": 0.0, "self_collision": False, "srdf": None, "convex_hulls": True,
-             "q_a": q_a, "q_b": q_b}
+             "q_a": q_a, "q_b": q_b, "record": False}
     spoilers = {
+        "record": st.one_of(bad_scalar, st.just(True)),
         "padding": st.one_of(bad_scalar, st.just(0.05)), "tolerance": bad_scalar,
         "max_evaluations": bad_scalar, "bound": st.one_of(bad_scalar, st.just("independent")),
         "try_tight": bad_scalar, "self_collision": bad_scalar, "srdf": bad_scalar,
@@ -206,7 +208,7 @@ def test_fuzz_collision_checker(data):
         checker = _answer_or_dvc_pin_error(CollisionChecker, robot, scene, **options)
     if checker is None:
         return
-    result = _answer_or_dvc_pin_error(checker.check, a["q_a"], a["q_b"])
+    result = _answer_or_dvc_pin_error(checker.check, a["q_a"], a["q_b"], record=a["record"])
     if result is not None:
         assert isinstance(result.collision_free, bool)
         assert result.collision_free or result.reason

@@ -67,6 +67,7 @@ import coal
 import numpy as np
 import pinocchio as pin
 
+from dvc_pin._checks import as_bool
 from dvc_pin.certifier import certify
 from dvc_pin.certifier.reasons import collision_reason
 from dvc_pin.collision.bounds import PROVIDERS
@@ -262,7 +263,7 @@ class CollisionChecker:
             threshold=self.padding,
             tolerance=self.tolerance,
             max_evaluations=self.max_evaluations,
-            record=record,
+            record=as_bool(record, "record"),
         )
         queries = provider.distance_queries
         computed = queries - provider.distances_remembered

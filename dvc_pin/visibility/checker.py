@@ -228,7 +228,7 @@ class VisibilityChecker:
         q_a = self.robot.check_q(q_start, within_limits=True, name="q_start")
         q_b = self.robot.check_q(q_end, within_limits=True, name="q_end")
         P = self._check_target(target)
-        return self._check(q_a, q_b, P, record)
+        return self._check(q_a, q_b, P, as_bool(record, "record"))
 
     def _check(self, q_a, q_b, P, record) -> VisibilityResult:
         provider = self.provider(P)
@@ -285,6 +285,7 @@ class VisibilityChecker:
         qs = [self.robot.check_q(q, within_limits=True, name=f"waypoints[{i}]")
               for i, q in enumerate(wp)]
         P = self._check_target(target)
+        record = as_bool(record, "record")
         results = []
         for i in range(len(qs) - 1):
             result = self._check(qs[i], qs[i + 1], P, record)
