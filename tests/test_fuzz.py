@@ -17,7 +17,10 @@ waypoints or a failure with a reason.
 from __future__ import annotations
 
 import concurrent.futures as cf
+import contextlib
 import functools
+import io
+import json
 import math
 import os
 import tempfile
@@ -297,6 +300,8 @@ GOOD_SCENE: dict[str, Any] = {
         {"name": "pole", "cylinder": {"radius": 0.05, "length": 1.0}, "xyz": [0, 1, 0.5]},
         {"name": "ball", "sphere": {"radius": 0.1}, "xyz": [1, 1, 1]},
         {"name": "bin", "bin": {"inner_size": [1.0, 0.8, 0.5], "wall_thickness": 0.03}},
+        {"name": "part", "mesh": {"file": str(Path(__file__).parent / "data" / "part.stl"),
+                                  "scale": 1.0, "as": "convex"}, "xyz": [1.0, 0.0, 1.0]},
     ],
 }
 # YAML snippets for a value: wrong types, tags, anchors, special floats, huge numbers
@@ -478,3 +483,29 @@ def test_fuzz_roadmap_load(data):
                                           collision_checker=a["collision_checker"])
     if loaded is not None:
         assert loaded.graph.number_of_nodes() == len(cell["roadmap"].vertices)
+
+
+# ------------------------------------------------------------------ the CLI
+CLI_TEXTS = ("start", "pick", "missing", "[0, 0.3, 0, 0, 1.2, 0]", "0,0.3,0,0,1.2,0", "[NaN, 0, 0, 0, 0, 0]",
+             "[1e999, 0, 0, 0, 0, 0]", "[" * 50 + "]" * 50, '["a"]', "{}", "[[0], [1, 2]]", "",
+             ",", "[0, 0, 0, 0, 0, 0, 0]", "[1" + "0" * 400 + ", 0, 0, 0, 0, 0]", "[true, 0, 0, 0, 0, 0]",
+             "[null, 0, 0, 0, 0, 0]", "[57, 0, 0, 0, 0, 0]")
+
+
+@settings(FUZZ, max_examples=max(1, EXAMPLES // 3))
+@given(st.sampled_from(CLI_TEXTS), st.sampled_from(CLI_TEXTS),
+       st.lists(st.sampled_from(["--json", "--padding=nan", "--padding=-1", "--padding=0.01",
+                                 "--tolerance=0", "--tolerance=inf", "--bound=exact",
+                                 "--self-collision"]), max_size=3, unique=True))
+def test_fuzz_cli_check_collision(q_a, q_b, options):
+    from dvc_pin.cli import main
+
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        code = main(["check-collision", "bin_picking", q_a, q_b, *options])
+    assert code in (0, 1, 2)
+    if code == 2:
+        assert err.getvalue().startswith("dvc-pin check-collision: error:")
+    elif "--json" in options:
+        assert "NaN" not in out.getvalue() and "Infinity" not in out.getvalue()
+        assert isinstance(json.loads(out.getvalue())["collision_free"], bool)
