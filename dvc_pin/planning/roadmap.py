@@ -208,10 +208,8 @@ class Roadmap:
             The roadmap.
 
         Raises:
-            BadParameterError: bad counts or flags (:mod:`~dvc_pin.planning.arguments`),
-                an unknown sampler, an executor that is not a
-                ``concurrent.futures.Executor``, or a volume the sampler cannot fill with
-                valid vertices.
+            BadParameterError: bad counts, flags, executor or sampler (see
+                :mod:`~dvc_pin.planning.arguments`), or a volume the sampler cannot fill.
         """
         t0 = time.perf_counter()
         args = BuildArguments.check(
