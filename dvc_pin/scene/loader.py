@@ -1,7 +1,9 @@
 """The scene file format, and :func:`load_scene`, which reads it into a :class:`~dvc_pin.scene.Scene`.
 
 A scene is a YAML file. :func:`load_scene` reads it, checks every key (an error names
-the bad key and its line) and returns a :class:`Scene`. Example, every key shown::
+the bad key and its line) and returns a :class:`Scene`. The file must be plain YAML data
+of at most 1 MiB of UTF-8: no anchors or aliases, no tags, at most 24 levels of nesting
+(:mod:`dvc_pin.scene._yaml` says why). Example, every key shown::
 
     name: bin_picking            # optional, defaults to the file's stem
     robot: irb6600               # a name load_robot knows, or a URDF path (relative to this file)
