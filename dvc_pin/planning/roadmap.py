@@ -38,8 +38,9 @@ import networkx as nx
 import numpy as np
 from scipy.spatial import cKDTree
 
-from dvc_pin.errors import BadParameterError, RoadmapFileError
+from dvc_pin.errors import RoadmapFileError
 from dvc_pin.planning import storage
+from dvc_pin.planning.arguments import BuildArguments, check_load_arguments, check_save_path
 from dvc_pin.planning.graph import (
     candidate_pairs,
     edge_graph,
@@ -207,21 +208,18 @@ class Roadmap:
             The roadmap.
 
         Raises:
-            BadParameterError: bad counts, an unknown sampler, or a volume the sampler
-                cannot fill with valid vertices.
+            BadParameterError: bad counts, flags, executor or sampler (see
+                :mod:`~dvc_pin.planning.arguments`), or a volume the sampler cannot fill.
         """
         t0 = time.perf_counter()
-        n_vertices = int(n_vertices)
-        k_neighbours = int(k_neighbours)
-        if n_vertices < 2:
-            raise BadParameterError(f"n_vertices must be at least 2, got {n_vertices}")
-        if k_neighbours < 1:
-            raise BadParameterError(f"k_neighbours must be at least 1, got {k_neighbours}")
+        args = BuildArguments.check(
+            robot, scene, collision_checker, n_vertices=n_vertices, k_neighbours=k_neighbours, seed=seed,
+            lazy=lazy, executor=executor, progress=progress, max_samples=max_samples,
+            workers=workers,
+        )
+        n_vertices, k_neighbours, seed, lazy = args.n_vertices, args.k_neighbours, args.seed, args.lazy
+        workers, max_samples, progress = args.workers, args.max_samples, args.progress
         sampler_name, sample = resolve_sampler(sampler)
-        if not lazy and workers is not None and int(workers) < 1:
-            raise BadParameterError(f"workers must be at least 1, got {workers!r}")
-        if max_samples is None:
-            max_samples = max(1000 * n_vertices, 10**6)
         rng = np.random.default_rng(seed)
 
         # 1. vertices
@@ -263,13 +261,20 @@ class Roadmap:
 
         Returns:
             The path written.
+
+        Raises:
+            RoadmapFileError: ``path`` is a folder, lies below a file, or cannot be written.
         """
+        path = check_save_path(path)
         with self._locks.graph.reading():
             arrays = graph_to_arrays(self.vertices, self.graph)
         meta = {"format": storage.FORMAT, "checksum": self.checksum,
                 **storage.model_meta(self.robot, self.scene, self.collision_checker),
                 "params": self.params, "stats": asdict(self.stats)}
-        return storage.write_roadmap_file(Path(path), arrays, meta)
+        try:
+            return storage.write_roadmap_file(path, arrays, meta)
+        except OSError as exc:
+            raise RoadmapFileError(f"cannot save the roadmap to {str(path)!r}: {exc}") from None
 
     @classmethod
     def load(
@@ -311,7 +316,7 @@ class Roadmap:
                 re-certified edge that is not collision-free.
             BadParameterError: a ``verify`` of another kind.
         """
-        path = Path(path)
+        path = check_load_arguments(path, robot, scene, collision_checker)
         arrays, meta = storage.read_roadmap_file(path)
         storage.check_built_for(meta, path, robot, scene)
         params = meta["params"]

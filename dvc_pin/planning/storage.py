@@ -35,7 +35,9 @@ import json
 import math
 import numbers
 import os
+import struct
 import zipfile
+import zlib
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -203,6 +205,15 @@ def write_roadmap_file(path: Path, arrays: dict[str, np.ndarray], meta: dict[str
     return path
 
 
+# what zipfile, zlib, numpy and json raise on a damaged file: a flipped bit in the zip
+# directory can claim another zip version (NotImplementedError), encryption
+# (RuntimeError), a bad compressed stream (zlib.error) or a bad header (struct.error)
+_CORRUPT_FILE_ERRORS = (
+    zipfile.BadZipFile, zlib.error, struct.error, OSError, ValueError, KeyError, EOFError,
+    NotImplementedError, RuntimeError, RecursionError, OverflowError, MemoryError,
+)
+
+
 def read_roadmap_file(path: Path) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
     """The arrays and the ``meta`` record (without its payload hash) of a roadmap file.
 
@@ -215,22 +226,22 @@ def read_roadmap_file(path: Path) -> tuple[dict[str, np.ndarray], dict[str, Any]
         with np.load(path, allow_pickle=False) as data:
             arrays = {name: np.array(data[name]) for name in data.files if name != "meta"}
             meta = json.loads(bytes(data["meta"]).decode())
-    except (zipfile.BadZipFile, OSError, ValueError, KeyError, EOFError, UnicodeDecodeError) as exc:
+    except _CORRUPT_FILE_ERRORS as exc:
         raise RoadmapFileError(
             f"roadmap file {str(path)!r} is truncated or corrupt ({type(exc).__name__}: {exc}); "
             "rebuild it"
         ) from None
-    if meta.get("format") == "dvc_pin.planning/2":
+    if isinstance(meta, dict) and meta.get("format") == "dvc_pin.planning/2":
         raise RoadmapFileError(
             f"{str(path)!r} is a roadmap of the older format 'dvc_pin.planning/2', whose checksums "
             "covered the scene file's text and the URDF only (not the collision geometry as "
             "loaded, scenes built in code, or mesh files): it cannot be checked against this "
             f"cell; rebuild it (Roadmap.build(...).save(...) writes format {FORMAT!r})"
         )
-    if meta.get("format") != FORMAT:
+    if not isinstance(meta, dict) or meta.get("format") != FORMAT:
         raise RoadmapFileError(
             f"{str(path)!r} is not a dvc_pin roadmap of format {FORMAT!r} "
-            f"(found {meta.get('format')!r})"
+            f"(found {meta.get('format') if isinstance(meta, dict) else type(meta).__name__!r})"
         )
     stored_hash = meta.pop("payload_sha256", None)
     if stored_hash != _payload_hash(arrays, meta):

@@ -1,7 +1,9 @@
 """The scene file format, and :func:`load_scene`, which reads it into a :class:`~dvc_pin.scene.Scene`.
 
 A scene is a YAML file. :func:`load_scene` reads it, checks every key (an error names
-the bad key and its line) and returns a :class:`Scene`. Example, every key shown::
+the bad key and its line) and returns a :class:`Scene`. The file must be plain YAML data
+of at most 1 MiB of UTF-8: no anchors or aliases, no tags, at most 24 levels of nesting
+(:mod:`dvc_pin.scene._yaml` says why). Example, every key shown::
 
     name: bin_picking            # optional, defaults to the file's stem
     robot: irb6600               # a name load_robot knows, or a URDF path (relative to this file)
@@ -81,9 +83,9 @@ import pinocchio as pin
 import yaml
 
 from dvc_pin._resources import data_dir
-from dvc_pin.errors import DvcPinError, SceneError
+from dvc_pin.errors import DvcPinError
 from dvc_pin.kinematics import Robot, load_robot
-from dvc_pin.scene._yaml import Reader
+from dvc_pin.scene._yaml import Reader, find_scene_file, read_scene_text
 from dvc_pin.scene.attached import attach_geometry, read_attached
 from dvc_pin.scene.model import Obstacle, SamplingVolume, Scene
 from dvc_pin.scene.shapes import read_obstacle
@@ -109,7 +111,7 @@ def load_scene(name_or_path: str | Path) -> Scene:
             an unknown robot (each message names the key and its line).
     """
     path = _find(name_or_path)
-    text = path.read_text()
+    text = read_scene_text(path)
     reader = Reader(text, path)
     top = reader.mapping(reader.root, "scene", required=("robot",), optional=_TOP_KEYS)
     name = reader.string(top["name"][1], "name") if "name" in top else path.stem
@@ -160,17 +162,7 @@ def load_scene(name_or_path: str | Path) -> Scene:
 
 def _find(name_or_path: str | Path) -> Path:
     """The scene file: ``name_or_path`` if it is a file, else the bundled scene of that name."""
-    key = str(name_or_path)
-    path = Path(name_or_path).expanduser()
-    if not path.is_file():
-        bundled = data_dir("scenes") / f"{key}.yaml"
-        if isinstance(name_or_path, str) and bundled.is_file():
-            path = bundled
-        else:
-            raise SceneError(
-                f"no scene {key!r}: not a file, and the bundled scenes are {', '.join(known_scenes())}"
-            )
-    return path.resolve()
+    return find_scene_file(name_or_path, data_dir("scenes"), known_scenes)
 
 
 def _read_robot(reader: Reader, node: yaml.Node, base_dir: Path) -> Robot:

@@ -13,6 +13,7 @@ pickled, with the same :meth:`Scene.fingerprint`, even if its files changed mean
 from __future__ import annotations
 
 import hashlib
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -22,6 +23,7 @@ import pinocchio as pin
 
 from dvc_pin.errors import GeometryError, SceneError
 from dvc_pin.kinematics import Robot
+from dvc_pin.scene.items import NamedItems
 from dvc_pin.shapes import (
     check_placement,
     check_shape,
@@ -225,6 +227,7 @@ class Scene:
         if any(len(p) != 2 or not all(isinstance(n, str) for n in p) for p in pairs):
             raise SceneError("allowed_contacts must be pairs of two different frame or link names")
         object.__setattr__(self, "allowed_contacts", pairs)
+        self._named_items()
 
     def fingerprint(self) -> str:
         """sha256 (hex) of everything about the scene that a collision verdict depends on.
@@ -250,6 +253,15 @@ class Scene:
     def checksum(self) -> str:
         """The scene's :meth:`fingerprint` (never empty, built in code or loaded)."""
         return self.fingerprint()
+
+    def _named_items(self) -> None:
+        # a missing name raises UnknownSceneItemError listing the names the scene has
+        for kind, attr in (("target", "targets"), ("configuration", "configurations")):
+            items = getattr(self, attr)
+            if not isinstance(items, Mapping):
+                raise SceneError(f"scene {self.name!r}: {attr} must be a mapping of names, "
+                                 f"not {type(items).__name__}")
+            object.__setattr__(self, attr, NamedItems(items, kind=kind, scene=str(self.name)))
 
     def pick_pose(self, target: Any) -> pin.SE3:
         """The pick command for ``target``: the tool frame above the point, pointing straight down.

@@ -278,7 +278,7 @@ class VisibilityChecker:
         """``(n, 2)`` image points [px] at ``n`` evenly spaced ``s`` in [0, 1] (NaN behind)."""
         q_a = self.robot.check_q(q_a, name="q_a")
         q_b = self.robot.check_q(q_b, name="q_b")
-        n = as_count(n, "n", minimum=2)
+        n = as_count(n, "n", minimum=2, maximum=10**7)
         s = np.linspace(0.0, 1.0, n)
         qs = q_a + s[:, None] * (q_b - q_a)
         return self.camera.project(self.target_in_camera_batch(qs, target))
@@ -336,7 +336,7 @@ class VisibilityChecker:
         """
         q_a = self.robot.check_q(q_start, within_limits=True, name="q_start")
         q_b = self.robot.check_q(q_end, within_limits=True, name="q_end")
-        return self._check(q_a, q_b, self._target(target), record)
+        return self._check(q_a, q_b, self._target(target), as_bool(record, "record"))
 
     def _check(self, q_a, q_b, P, record) -> VisibilityResult:
         if isinstance(P, TargetSet):
@@ -395,6 +395,7 @@ class VisibilityChecker:
         qs = [self.robot.check_q(q, within_limits=True, name=f"waypoints[{i}]")
               for i, q in enumerate(wp)]
         P = self._target(target)
+        record = as_bool(record, "record")
         results = []
         for i in range(len(qs) - 1):
             result = self._check(qs[i], qs[i + 1], P, record)
