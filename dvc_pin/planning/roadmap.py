@@ -256,9 +256,6 @@ class Roadmap:
     def save(self, path: str | os.PathLike[str]) -> Path:
         """Write the roadmap to ``path`` (a ``.npz`` file), atomically.
 
-        The data go to a temporary file beside ``path``, flushed to disk, then moved
-        onto it with ``os.replace``: an interrupted save leaves the previous file intact.
-
         Returns:
             The path written.
 
@@ -271,10 +268,7 @@ class Roadmap:
         meta = {"format": storage.FORMAT, "checksum": self.checksum,
                 **storage.model_meta(self.robot, self.scene, self.collision_checker),
                 "params": self.params, "stats": asdict(self.stats)}
-        try:
-            return storage.write_roadmap_file(path, arrays, meta)
-        except OSError as exc:
-            raise RoadmapFileError(f"cannot save the roadmap to {str(path)!r}: {exc}") from None
+        return storage.write_roadmap_file(path, arrays, meta)
 
     @classmethod
     def load(

@@ -186,19 +186,24 @@ def write_roadmap_file(path: Path, arrays: dict[str, np.ndarray], meta: dict[str
     The data go to a temporary file beside ``path``, flushed to disk, then moved onto
     it with ``os.replace``: an interrupted save leaves the previous file intact and no
     temporary file behind.
+
+    Raises:
+        RoadmapFileError: the file cannot be written (the OS's reason in the message).
     """
     meta = {**meta, "payload_sha256": _payload_hash(arrays, meta)}
     payload: dict[str, Any] = {"meta": np.frombuffer(json.dumps(meta).encode(), dtype=np.uint8), **arrays}
     buffer = io.BytesIO()
     np.savez(buffer, **payload)
-    path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
     try:
+        path.parent.mkdir(parents=True, exist_ok=True)
         with open(tmp, "wb") as f:
             f.write(buffer.getvalue())
             f.flush()
             os.fsync(f.fileno())
         os.replace(tmp, path)
+    except OSError as exc:
+        raise RoadmapFileError(f"cannot save the roadmap to {str(path)!r}: {exc}") from None
     finally:
         if tmp.exists():
             tmp.unlink()

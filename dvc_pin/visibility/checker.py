@@ -22,8 +22,6 @@ and an evaluation cap ends the check as inconclusive, never as visible.
 
 from __future__ import annotations
 
-import dataclasses
-import hashlib
 import threading
 from collections.abc import Sequence
 from typing import TYPE_CHECKING
@@ -35,12 +33,13 @@ from dvc_pin._checks import as_array, as_bool, as_count, as_number
 from dvc_pin.camera import PinholeCamera
 from dvc_pin.certifier import Outcome, certify
 from dvc_pin.certifier.reasons import IN_VIEW, visibility_reason
-from dvc_pin.errors import BadParameterError, ConfigurationError, ModelMismatchError
+from dvc_pin.errors import BadParameterError, ConfigurationError
 from dvc_pin.kinematics.chain import camera_chain
 from dvc_pin.kinematics.robot import Robot
 from dvc_pin.targets import MAX_TARGET_DISTANCE, TargetSet, as_target, check_point
 from dvc_pin.travel.target import BOUNDS
-from dvc_pin.visibility.occlusion import SightModel, check_sight_options
+from dvc_pin.visibility.identity import check_fingerprint, checker_fingerprint
+from dvc_pin.visibility.occlusion import check_sight_options, sight_model
 from dvc_pin.visibility.provider import FrustumProvider
 from dvc_pin.visibility.results import PathVisibilityResult, VisibilityResult
 from dvc_pin.visibility.view_check import run_view_check
@@ -73,24 +72,19 @@ class VisibilityChecker:
             visible (inconclusive).
         derivative_test: off by default. When on, a piece Eq. (1) cannot close is also
             tried with a second-order test on each face's clearance
-            (:func:`~dvc_pin.travel.target.clearance_stays_positive`) before it is split; the
-            result's ``derivative_tests`` counts those tests, ``evaluations`` still
-            counts Eq. (1) tests only.
+            (:func:`~dvc_pin.travel.target.clearance_stays_positive`) before it is split
+            (counted in ``derivative_tests``; ``evaluations`` counts Eq. (1) tests only).
         scene: the :class:`~dvc_pin.scene.Scene` whose obstacles may hide the target
             (needed with ``occlusion=True``; unused otherwise).
-        occlusion: also certify the line of sight: the sight segment from the camera
-            centre to the target stays clear of every scene obstacle and every robot
-            link that is not excluded, along the whole motion and at its ends
-            (:mod:`dvc_pin.visibility.occlusion`). Off by default: the frustum-only
-            check is then exactly the paper's.
+        occlusion: also certify that the sight segment (camera centre to target) stays
+            clear of every obstacle and non-excluded link, along the motion and at its
+            ends (:mod:`dvc_pin.visibility.occlusion`); off: the paper's check.
         sight_clearance: the last stretch of the sight segment next to the target (or
             next to a ball target's surface) that is not checked, so that the object the
             target sits on is no occluder [m], ``>= 0``; default 0.01 m.
         sight_excluded_links: robot links (or geometry names) that are not occluders;
-            default None: the camera's own body (every geometry on the camera frame's
-            joint, :func:`~dvc_pin.visibility.occlusion.default_excluded_links`). Links are
-            their meshes' convex hulls (sound, conservative): a hull that encloses the camera
-            hides everything (the IRB6600's ``link_4`` encloses its flange; exclude it).
+            default: the camera frame's joint's geometries. Links are convex hulls
+            (sound): one that encloses the camera hides everything (IRB6600: ``link_4``).
         sight_radius: the radius of the sight capsule [m], ``>= 0`` (0: a ray).
 
     Raises:
@@ -138,7 +132,7 @@ class VisibilityChecker:
         (self.scene, self.occlusion, self.sight_clearance, self.sight_radius,
          self.sight_excluded_links) = check_sight_options(
             scene, occlusion, sight_clearance, sight_radius, sight_excluded_links)
-        self.sight = self._sight_model()
+        self.sight = sight_model(self)
         self._local = threading.local()
 
     # ------------------------------------------------------------ threads, pickling
@@ -155,38 +149,8 @@ class VisibilityChecker:
         return data
 
     def fingerprint(self) -> str:
-        """sha256 (hex) of everything the checker's verdicts depend on.
-
-        The robot's :meth:`~dvc_pin.kinematics.Robot.fingerprint`, the camera chain the
-        checker holds (the supporting joints' constants, the frame's placement), the
-        camera's parameters, the frame and the settings. A pickled copy must have its
-        original's (checked on unpickling).
-        """
-        chain = self.chain
-        h = hashlib.sha256(b"dvc_pin.visibility/1")
-        h.update(self.robot.fingerprint().encode())
-        h.update(f"{chain.frame}|{chain.frame_id}|{chain.joint_ids}".encode())
-        arrays = [chain.hops, chain.reach, chain.origins, chain.axes, chain.tip_rotation,
-                  chain.tip_translation]
-        arrays += [a for link in chain.links for a in (link.rotation, link.translation, link.axis)]
-        for a in arrays:
-            h.update(np.ascontiguousarray(a, dtype="<f8").tobytes())
-        h.update(repr(dataclasses.astuple(self.camera)).encode())
-        h.update(repr((self.frame, self.bound, self.tolerance, self.max_evaluations,
-                       self.derivative_test)).encode())
-        if self.occlusion:  # the line of sight: its settings and the occluders
-            h.update(repr((self.sight_clearance, self.sight_radius,
-                           sorted(self.sight_excluded_links or ()))).encode())
-            if self.scene is not None:
-                h.update(self.scene.fingerprint().encode())
-        return h.hexdigest()
-
-    def _sight_model(self) -> SightModel | None:
-        """The occluders and their travel data (None without occlusion); coal shapes, not pickled."""
-        if not self.occlusion or self.scene is None:
-            return None
-        return SightModel(self.robot, self.frame, self.scene.obstacles, self.sight_clearance,
-                          self.sight_radius, self.sight_excluded_links)
+        """sha256 (hex) of everything the verdicts depend on (:func:`checker_fingerprint`)."""
+        return checker_fingerprint(self)
 
     def _sight_data(self) -> tuple[pin.Data, pin.GeometryData] | None:
         """This thread's scratch ``Data`` and ``GeometryData`` of the sight model."""
@@ -208,14 +172,10 @@ class VisibilityChecker:
         state = dict(state)
         shipped = state.pop("_fingerprint", None)
         self.__dict__.update(state)
-        self.sight = self._sight_model()
+        self.sight = sight_model(self)
         self._local = threading.local()
-        if shipped is not None and self.fingerprint() != shipped:
-            raise ModelMismatchError(
-                f"the visibility checker unpickled for {self.robot.name!r} (frame {self.frame!r}) "
-                "has another fingerprint than the one it was pickled with: it would check "
-                "another model (an SRDF file it reads changed); build the checker again"
-            )
+        if shipped is not None:
+            check_fingerprint(self, shipped)
 
     def __repr__(self) -> str:
         return (

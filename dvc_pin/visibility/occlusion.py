@@ -72,7 +72,7 @@ from dvc_pin.errors import BadParameterError, UnknownFrameError
 from dvc_pin.kinematics.robot import Robot
 from dvc_pin.travel.body import MotionBounds, SupportPoints, support_points
 
-__all__ = ["SightModel", "SightSample", "check_sight_options", "default_excluded_links"]
+__all__ = ["SightModel", "SightSample", "check_sight_options", "default_excluded_links", "sight_model"]
 
 
 def _link_of(model: pin.Model, geometry: pin.GeometryObject) -> str:
@@ -310,3 +310,15 @@ def check_sight_options(
     if excluded_links is not None and not isinstance(excluded_links, str):
         excluded_links = tuple(excluded_links)
     return scene, occlusion, clearance, radius, excluded_links
+
+
+def sight_model(checker: Any) -> SightModel | None:
+    """A visibility checker's occluders and their travel data (None without occlusion).
+
+    Built from the checker's robot, frame, scene and sight options; coal shapes, so it is
+    rebuilt after unpickling rather than pickled.
+    """
+    if not checker.occlusion or checker.scene is None:
+        return None
+    return SightModel(checker.robot, checker.frame, checker.scene.obstacles, checker.sight_clearance,
+                      checker.sight_radius, checker.sight_excluded_links)
