@@ -17,6 +17,7 @@ import pinocchio as pin
 from dvc_pin._resources import data_dir, example_robot_data_share
 from dvc_pin.errors import BadUrdfError, GeometryError, MissingPackageError, UnknownRobotError
 from dvc_pin.kinematics.robot import Robot
+from dvc_pin.meshes import checked_mesh
 from dvc_pin.shapes import check_shape
 
 __all__ = ["known_robots", "load_robot"]
@@ -156,6 +157,26 @@ def _check_loaded_geometry(path: Path, model: pin.Model, geometry_model: pin.Geo
             raise BadUrdfError(str(exc)) from None
 
 
+def _check_collision_meshes(path: Path, model: pin.Model, geometry_model: pin.GeometryModel) -> None:
+    """Replace each collision mesh whose coal triangles are not its file's (see :mod:`dvc_pin.meshes`).
+
+    Raises:
+        BadUrdfError: a collision mesh file trimesh cannot read (its triangles cannot
+            be confirmed), naming the link and the file.
+    """
+    import coal
+
+    for g in geometry_model.geometryObjects:
+        if not g.meshPath or not isinstance(g.geometry, coal.BVHModelBase):
+            continue
+        link = model.frames[g.parentFrame].name if g.parentFrame < len(model.frames) else "?"
+        where = f"{path}: the collision mesh {Path(g.meshPath).name!r} of link {link!r}"
+        try:
+            g.geometry, _ = checked_mesh(g.geometry, g.meshPath, np.asarray(g.meshScale), where)
+        except GeometryError as exc:
+            raise BadUrdfError(str(exc)) from None
+
+
 def load_robot(name_or_path: str | Path, *, package_dirs: list[str] | None = None) -> Robot:
     """Load a robot by name or from a URDF file.
 
@@ -172,7 +193,12 @@ def load_robot(name_or_path: str | Path, *, package_dirs: list[str] | None = Non
         UnknownRobotError: a name that is none of the above and not a file.
         MissingPackageError: an example-robot-data arm without that package.
         BadUrdfError: a malformed URDF, a moving joint without limits, a mesh that
-            cannot be found, or an unsupported joint type.
+            cannot be found, a collision mesh trimesh cannot read, or an unsupported
+            joint type.
+
+    Collision meshes are checked against their files (:func:`dvc_pin.meshes.checked_mesh`):
+    where coal's triangles are not the file's (coal 3.0 misnumbers the second and later
+    meshes of a Collada node), the mesh is rebuilt from the file's triangles.
     """
     extra = tuple(str(Path(p)) for p in (package_dirs or ()))
     srdf: Path | None = None
@@ -215,6 +241,7 @@ def load_robot(name_or_path: str | Path, *, package_dirs: list[str] | None = Non
     if model.nq == 0:
         raise BadUrdfError(f"{urdf_path}: the robot has no moving joint")
     _check_loaded_geometry(urdf_path, model, collision_model, "collision")
+    _check_collision_meshes(urdf_path, model, collision_model)
     _check_loaded_geometry(urdf_path, model, visual_model, "visual")
     return Robot(
         name,

@@ -17,7 +17,8 @@ import numpy as np
 import pinocchio as pin
 import yaml
 
-from dvc_pin.errors import SceneError
+from dvc_pin.errors import BadParameterError, MissingPackageError, SceneError
+from dvc_pin.meshes import file_triangles
 from dvc_pin.scene._yaml import Reader
 from dvc_pin.scene.model import DEFAULT_COLOR, KINDS, Obstacle
 
@@ -32,6 +33,10 @@ ShapeReader = Callable[[Reader, yaml.Node, str, Path], tuple[dict[str, Any], Any
 def mesh_geometry(path: Path, scale: np.ndarray, as_: str) -> Any:
     """The coal geometry of a mesh file: its convex hull (``as_="convex"``) or its triangles (``"bvh"``).
 
+    The file is read with trimesh, part by part (:func:`dvc_pin.meshes.file_triangles`,
+    cached by the file's content), never with coal's loader, whose triangles are wrong
+    in Collada files with several meshes in a node.
+
     Args:
         path: the file (any format trimesh reads).
         scale: ``(3,)`` factors applied to the vertices.
@@ -43,13 +48,9 @@ def mesh_geometry(path: Path, scale: np.ndarray, as_: str) -> Any:
     import trimesh
 
     try:
-        mesh = trimesh.load(str(path), force="mesh")
-    except Exception as exc:  # trimesh raises many kinds on bad files
+        vertices, faces = (np.array(a) for a in file_triangles(path, scale))
+    except (BadParameterError, MissingPackageError) as exc:
         raise SceneError(f"cannot read mesh {path}: {exc}") from None
-    if not isinstance(mesh, trimesh.Trimesh) or len(mesh.faces) == 0:
-        raise SceneError(f"mesh {path} has no triangles")
-    vertices = np.asarray(mesh.vertices, dtype=float) * scale
-    faces = np.asarray(mesh.faces, dtype=int)
     if as_ == "convex":
         hull = trimesh.Trimesh(vertices, faces, process=False).convex_hull
         vertices, faces = np.asarray(hull.vertices, dtype=float), np.asarray(hull.faces, dtype=int)

@@ -32,8 +32,8 @@ writes is ``robot/...`` (Pinocchio's), ``scene/<obstacle>``, ``camera/frustum``,
 
 Modules, in the order a drawing is built: :mod:`~dvc_pin.viz.geometry` (pure numpy:
 frustum corners and faces, poses, the floor grid, the viewpoint),
-:mod:`~dvc_pin.viz.style` (colours), :mod:`~dvc_pin.viz.meshes` (mesh files, part by
-part), :mod:`~dvc_pin.viz.robot`, :mod:`~dvc_pin.viz.scene` (obstacles, frustum, target,
+:mod:`~dvc_pin.viz.style` (colours), :mod:`~dvc_pin.viz.robot` (visual meshes read part
+by part with :mod:`dvc_pin.meshes`), :mod:`~dvc_pin.viz.scene` (obstacles, frustum, target,
 sight line), :mod:`~dvc_pin.viz.roadmap`, :mod:`~dvc_pin.viz.animation`,
 :mod:`~dvc_pin.viz.page` (background, the browser's camera, HTML), and
 :mod:`~dvc_pin.viz.viewer`, the façade over them.

@@ -14,8 +14,8 @@ import numpy as np
 import pinocchio as pin
 
 from dvc_pin.kinematics import Robot
+from dvc_pin.meshes import mesh_parts
 from dvc_pin.viz._meshcat import meshcat_modules
-from dvc_pin.viz.meshes import mesh_parts
 from dvc_pin.viz.style import COLLISION_COLOR, MESH_COLOR, PIN_DEFAULT_MESH_COLOR, hex_color
 
 __all__ = ["GEOMETRIES", "RobotDrawing"]
@@ -58,12 +58,14 @@ class RobotDrawing:
         colour given for them.
 
         - Visual meshes: each part is read from the file by trimesh
-          (:mod:`~dvc_pin.viz.meshes`) and drawn as its own triangle mesh, a child
+          (:mod:`dvc_pin.meshes`) and drawn as its own triangle mesh, a child
           ``part<i>`` of the geometry's node, whose transform (Pinocchio's, with the
           mesh scale) places the file's frame. Not coal's triangles: in such files
           they join vertices of the wrong part (the UR5's "shattered" base and wrist).
-        - Collision meshes: the triangles coal loaded, which are what the collision
-          check uses, so the picture shows what is checked. With a mesh scale other
+        - Collision meshes: the triangles of the robot's collision model, which are
+          what the collision check uses (coal's, or the file's as trimesh reads them
+          where coal's were wrong: :func:`dvc_pin.meshes.checked_mesh`), so the
+          picture shows what is checked. With a mesh scale other
           than 1 Pinocchio's drawing stays (coal's triangles are scaled already, the
           node's transform would scale them twice).
         """
