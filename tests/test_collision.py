@@ -290,6 +290,26 @@ def test_sphere_sliding_past_a_box(tmp_path, gap, padding, free, reason):
         assert w.clearance <= max(padding, 0.0) + 1e-6
 
 
+@pytest.mark.parametrize(("gap", "free"), [(0.05, True), (-0.01, False)])
+def test_results_read_in_a_few_lines(tmp_path, gap, free):
+    """``summary()`` states the verdict, reason, counts and clearances; ``repr`` is one short line."""
+    scene = _one_joint_scene(tmp_path, "prismatic", (0.0, 0.2 + gap, 0.0))
+    result = CollisionChecker(scene.robot, scene).check([-2.0], [2.0])
+    text, line = result.summary(), repr(result)
+    assert f"{result.evaluations} Eq. (1) tests" in text
+    assert f"{result.distance_queries} distance queries" in text
+    assert f"sampled minimum clearance {result.min_sampled_clearance:.4g} m" in text
+    assert line.startswith(f"CollisionResult(collision_free={free}, reason={result.reason!r}")
+    assert f"evaluations={result.evaluations}" in line and "array" not in line and len(line) < 300
+    if free:
+        assert text.splitlines()[0] == "collision-free"
+        assert f"certified clearance >= {result.clearance_lower_bound:.4g} m" in text
+    else:
+        assert text.splitlines()[0] == "not collision-free: collision"
+        assert f"failed at s = {result.witness.s:.4g}: arm_0 - box" in text
+        assert "certified" not in text and "('arm_0', 'box')" in line
+
+
 def test_sphere_swinging_past_a_box(tmp_path):
     # a sphere of radius 0.1 on a 1 m arm turns about z; the box's near face is at y = 1.4
     scene = _one_joint_scene(tmp_path, "revolute", (0.0, 1.5, 0.0))

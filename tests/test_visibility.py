@@ -269,6 +269,39 @@ def test_check_path_reports_the_failing_segment(checker):
         checker.check_path(np.zeros((3, 5)), e1.target)
 
 
+def test_results_read_in_a_few_lines(checker):
+    """``summary()`` states verdict, reason, counts, clearances and the witness; ``repr`` stays short."""
+    e1, e2, e3 = paper_experiments()
+    ok = checker.check(e1.q_start, e1.q_end, e1.target)
+    text = ok.summary()
+    assert text.splitlines()[0] == "visible: stays in view"
+    assert f"{ok.evaluations} Eq. (1) tests, {ok.kinematics_calls} kinematics calls" in text
+    assert f"certified clearance >= {ok.clearance_lower_bound:.4g} m" in text
+    assert f"sampled minimum clearance {ok.min_sampled_clearance:.4g} m" in text
+    assert repr(ok).startswith("VisibilityResult(visible=True, reason='stays in view'")
+    bad = checker.check(e3.q_start, e3.q_end, e3.target)
+    text = bad.summary()
+    assert text.splitlines()[0] == "not visible: left the view" and "certified" not in text
+    assert f"failed at s = {bad.witness.s:.4g}" in text and bad.face in text
+    assert f"witness_s={bad.witness.s:.4g}" in repr(bad) and "array" not in repr(bad)
+
+    long_path = np.linspace(e2.q_start, e2.q_end, 60)
+    path = checker.check_path(long_path, e2.target)
+    assert path.visible and len(path.segments) == 59
+    text = path.summary()
+    assert text.splitlines()[0] == "visible: stays in view (59 segments)"
+    assert f"{path.evaluations} Eq. (1) tests" in text
+    assert f"certified clearance >= {path.clearance_lower_bound:.4g} m" in text
+    line = repr(path)
+    assert line.startswith("PathVisibilityResult(visible=True") and "segments_checked=59" in line
+    assert len(line) < 300 and line.count("VisibilityResult(") == 1
+    failing = checker.check_path([e1.q_start, e1.q_end, e3.q_start, e3.q_end], e3.target)
+    text = failing.summary()
+    assert text.startswith(f"not visible: left the view (segment {failing.failed_segment}")
+    assert f"failed at s = {failing.witness.s:.4g} of segment {failing.failed_segment}" in text
+    assert f"failed_segment={failing.failed_segment}" in repr(failing)
+
+
 def test_single_pose_queries(checker):
     e2 = paper_experiments()[1]
     x_i, y_i = checker.image_point(e2.q_start, e2.target)

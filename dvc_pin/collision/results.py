@@ -21,7 +21,7 @@ class CollisionWitness:
     clearance: float
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, repr=False)
 class CollisionResult:
     """What :meth:`~dvc_pin.collision.CollisionChecker.check` found.
 
@@ -67,3 +67,27 @@ class CollisionResult:
     def min_sampled_clearance(self) -> float:
         """The smallest pair distance at the samples the bisection took [m] (not a bound)."""
         return self.certificate.min_sampled_clearance
+
+    def __repr__(self) -> str:
+        where = ("" if self.witness is None
+                 else f", witness_s={self.witness.s:.4g}, pair={self.witness.pair!r}")
+        return (f"CollisionResult(collision_free={self.collision_free}, reason={self.reason!r}, "
+                f"evaluations={self.evaluations}, distance_queries={self.distance_queries}, "
+                f"clearance_lower_bound={self.clearance_lower_bound:.4g}, "
+                f"min_sampled_clearance={self.min_sampled_clearance:.4g}{where})")
+
+    def summary(self) -> str:
+        """A few human-readable lines; the full record stays in the attributes."""
+        head = "collision-free" if self.collision_free else f"not collision-free: {self.reason}"
+        lines = [head, f"{self.evaluations} Eq. (1) tests, {self.distance_queries} distance queries "
+                       f"({self.distances_computed} computed, the rest remembered)"]
+        sampled = f"sampled minimum clearance {self.min_sampled_clearance:.4g} m"
+        if self.collision_free:
+            lines.append(f"certified clearance >= {self.clearance_lower_bound:.4g} m, {sampled}")
+        else:
+            lines.append(sampled)
+        if self.witness is not None:
+            a, b = self.witness.pair
+            lines.append(f"failed at s = {self.witness.s:.4g}: {a} - {b} "
+                         f"at clearance {self.witness.clearance:.4g} m")
+        return "\n".join(lines)

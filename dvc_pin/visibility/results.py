@@ -10,6 +10,10 @@ from dvc_pin.certifier import Certificate, Outcome, Witness
 __all__ = ["PathVisibilityResult", "VisibilityResult"]
 
 
+def _metres(value: float) -> str:
+    return f"{value:.4g} m"
+
+
 def _deprecated_min_clearance() -> None:
     warnings.warn(
         "min_clearance is the smallest *sampled* clearance; use min_sampled_clearance "
@@ -19,7 +23,7 @@ def _deprecated_min_clearance() -> None:
     )
 
 
-@dataclass(frozen=True, eq=False)
+@dataclass(frozen=True, eq=False, repr=False)
 class VisibilityResult:
     """The answer of :meth:`VisibilityChecker.check` for one segment.
 
@@ -72,8 +76,34 @@ class VisibilityResult:
         """The engine's :class:`~dvc_pin.certifier.Outcome`."""
         return self.certificate.outcome
 
+    def __repr__(self) -> str:
+        where = ("" if self.witness is None
+                 else f", witness_s={self.witness.s:.4g}, face={self.face!r}")
+        return (f"VisibilityResult(visible={self.visible}, reason={self.reason!r}, "
+                f"evaluations={self.evaluations}, kinematics_calls={self.kinematics_calls}, "
+                f"clearance_lower_bound={self.clearance_lower_bound:.4g}, "
+                f"min_sampled_clearance={self.min_sampled_clearance:.4g}{where})")
 
-@dataclass(frozen=True, eq=False)
+    def summary(self) -> str:
+        """A few human-readable lines; the full record stays in the attributes."""
+        head = f"visible: {self.reason}" if self.visible else f"not visible: {self.reason}"
+        cost = f"{self.evaluations} Eq. (1) tests, {self.kinematics_calls} kinematics calls"
+        if self.derivative_tests:
+            cost += f", {self.derivative_tests} derivative tests"
+        lines = [head, cost]
+        sampled = f"sampled minimum clearance {_metres(self.min_sampled_clearance)}"
+        if self.visible:
+            lines.append(f"certified clearance >= {_metres(self.clearance_lower_bound)}, {sampled}")
+        else:
+            lines.append(sampled)
+        if self.witness is not None:
+            face = f", nearest face {self.face}" if self.face else ""
+            lines.append(f"failed at s = {self.witness.s:.4g} "
+                         f"(clearance {_metres(self.witness.clearance)}{face})")
+        return "\n".join(lines)
+
+
+@dataclass(frozen=True, eq=False, repr=False)
 class PathVisibilityResult:
     """The answer of :meth:`VisibilityChecker.check_path` for a piecewise-linear path.
 
@@ -117,3 +147,30 @@ class PathVisibilityResult:
         if self.failed_segment is None:
             return None
         return self.segments[self.failed_segment].witness
+
+    def __repr__(self) -> str:
+        where = ("" if self.failed_segment is None else f", failed_segment={self.failed_segment}"
+                 + ("" if self.witness is None else f", witness_s={self.witness.s:.4g}"))
+        return (f"PathVisibilityResult(visible={self.visible}, reason={self.reason!r}, "
+                f"segments_checked={len(self.segments)}{where}, evaluations={self.evaluations}, "
+                f"clearance_lower_bound={self.clearance_lower_bound:.4g}, "
+                f"min_sampled_clearance={self.min_sampled_clearance:.4g})")
+
+    def summary(self) -> str:
+        """A few human-readable lines; the full record stays in the attributes (``segments``)."""
+        if self.visible:
+            head = f"visible: {self.reason} ({len(self.segments)} segments)"
+        else:
+            before = len(self.segments) - 1
+            head = (f"not visible: {self.reason} (segment {self.failed_segment}, after "
+                    f"{before} visible segment{'' if before == 1 else 's'})")
+        lines = [head, f"{self.evaluations} Eq. (1) tests, {self.kinematics_calls} kinematics calls"]
+        sampled = f"sampled minimum clearance {_metres(self.min_sampled_clearance)}"
+        if self.visible:
+            lines.append(f"certified clearance >= {_metres(self.clearance_lower_bound)}, {sampled}")
+        else:
+            lines.append(sampled)
+        if self.witness is not None:
+            lines.append(f"failed at s = {self.witness.s:.4g} of segment {self.failed_segment} "
+                         f"(clearance {_metres(self.witness.clearance)})")
+        return "\n".join(lines)
