@@ -117,7 +117,8 @@ def as_target(target: Any) -> TargetSet:
         return target
     if isinstance(target, (str, bytes)):
         raise BadTargetError(
-            f"target must be a point (3,), a Sphere or a (k, 3) array of points, got {target!r}"
+            "target must be a point (3,), a Sphere or a (k, 3) array of points, got the "
+            f"{'string' if isinstance(target, str) else 'bytes'} {target!r}"
         )
     try:
         arr = np.asarray(target, dtype=float)

@@ -250,7 +250,7 @@ def test_a_sampler_giving_nan_rows_loses_them_as_outside(cell):
         ({"k_connect": 0}, BadParameterError, r"k_connect must be an integer >= 1, got 0"),
         ({"k_connect": "3"}, BadParameterError, r"k_connect must be an integer >= 1, got '3'"),
         ({"max_dijkstra_calls": 0}, BadParameterError, r"max_dijkstra_calls must be an integer >= 1"),
-        ({"replan": None}, BadParameterError, r"replan must be 'paper' or 'restart', got None"),
+        ({"replan": None}, BadParameterError, r"replan must be 'lazy', 'paper' or 'restart', got None"),
         ({"target": [HUGE, 0, 0]}, BadTargetError, r"target must be an array of 3 coordinates"),
         ({"target": "abc"}, BadTargetError, r"target must be an array .* got the string"),
         ({"q_start": [HUGE] * 6}, ConfigurationError, r"q_start must be a sequence of 6 numbers"),
@@ -277,7 +277,9 @@ def test_a_start_none_of_whose_connections_certify_is_a_failed_plan(cell):
         if collision.check(q, roadmap.vertices[nearest[0]]).collision_free:
             continue
         target = robot.fk(q, cell["scene"].camera_frame).act(np.array([0.0, 0.0, 0.6]))
-        result = roadmap.plan(q, roadmap.vertices[-1], target, cell["visibility"], k_connect=1)
+        # the search that connects start and goal by edges first (lazy plans add vertices)
+        result = roadmap.plan(q, roadmap.vertices[-1], target, cell["visibility"], k_connect=1,
+                              replan="restart")
         assert not result.success and result.reason
         connect = [v for v in result.checked if v.kind == "connect" and v.u == Roadmap.START]
         if connect:  # the goal may not see the target: then nothing was connected
@@ -404,4 +406,4 @@ def test_robot_and_roadmap_loading_arguments(cell, tmp_path):
         Roadmap.load(path, "ur5", scene)  # type: ignore[arg-type]
     with pytest.raises(BadParameterError, match="collision_checker must be a CollisionChecker"):
         Roadmap.load(path, robot, scene, collision_checker=object())  # type: ignore[arg-type]
-    assert Roadmap.load(path, robot, scene).graph.number_of_nodes() == 12
+    assert Roadmap.load(path, robot, scene).graph.number_of_nodes() == cell["roadmap"].graph.number_of_nodes()
