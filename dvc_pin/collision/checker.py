@@ -72,6 +72,7 @@ from dvc_pin.certifier.reasons import collision_reason
 from dvc_pin.collision.bounds import PROVIDERS
 from dvc_pin.collision.cache import CACHE_SIZE, EndpointCache
 from dvc_pin.collision.distances import PairDistances, new_geometry_data
+from dvc_pin.collision.mesh_bounds import MeshCascade
 from dvc_pin.collision.pair_travel import PairTravel
 from dvc_pin.collision.pairs import RobotGeometries, collision_pairs, srdf_disabled_pairs
 from dvc_pin.collision.provider import CollisionProvider
@@ -141,8 +142,9 @@ class CollisionChecker:
         bound: str = "tight",
         tolerance: float = 1e-6,
         max_evaluations: int = 200_000,
-        convex_hulls: bool = True,
+        convex_hulls: bool | None = None,
         try_tight: float = 0.0,
+        geometry: str | None = None,
     ):
         if bound not in PROVIDERS:
             raise BadParameterError(f"bound must be one of {tuple(PROVIDERS)}, got {bound!r}")
@@ -154,6 +156,7 @@ class CollisionChecker:
             raise BadParameterError(f"max_evaluations must be at least 1, got {max_evaluations!r}")
         if not (np.isfinite(try_tight) and 0 <= try_tight <= 1):
             raise BadParameterError(f"try_tight must be a number in [0, 1], got {try_tight!r}")
+        geometry = _geometry_option(geometry, convex_hulls)
         self.robot = robot
         self.scene = scene
         self.self_collision = bool(self_collision)
@@ -162,7 +165,8 @@ class CollisionChecker:
         self.bound = bound
         self.tolerance = float(tolerance)
         self.max_evaluations = int(max_evaluations)
-        self.convex_hulls = bool(convex_hulls)
+        self.geometry = geometry
+        self.convex_hulls = geometry == "hull"
         self.try_tight = float(try_tight)
         self._provider_class = PROVIDERS[bound]
         self._build()
@@ -172,30 +176,38 @@ class CollisionChecker:
         """The geometry model, the pairs and the read-only data of their clearances and bounds."""
         robot = self.robot
         self.model = model = robot.model
+        obstacles = tuple(self.scene.obstacles) if self.scene is not None else ()
         gm = robot.collision_model.copy()
         self.n_robot_geometries = n_robot = gm.ngeoms
-        if self.convex_hulls:
-            for g in gm.geometryObjects:
-                if isinstance(g.geometry, coal.BVHModelBase):
-                    g.geometry.buildConvexHull(True, "Qt")
-                    g.geometry = g.geometry.convex
-        obstacles = tuple(self.scene.obstacles) if self.scene is not None else ()
-        for obstacle in obstacles:
-            go = pin.GeometryObject(obstacle.name, 0, 0, obstacle.placement, obstacle.geometry)
-            gm.addGeometryObject(go)
+        if self.geometry == "mesh":  # the meshes, and their hulls for the cascade's first tier
+            hull_model = _with_hulls(robot.collision_model.copy())
+            models = (gm, hull_model)
+        else:
+            gm = _with_hulls(gm)
+            models = (gm,)
+        for model_ in models:
+            for obstacle in obstacles:
+                go = pin.GeometryObject(obstacle.name, 0, 0, obstacle.placement, obstacle.geometry)
+                model_.addGeometryObject(go)
         disabled = srdf_disabled_pairs(self.srdf, robot.srdf_path) if self.self_collision else set()
         pairs = collision_pairs(
             RobotGeometries.of(model, gm, n_robot), len(obstacles),
             self_collision=self.self_collision, disabled=disabled,
         )
-        for a, b in pairs:
-            gm.addCollisionPair(pin.CollisionPair(a, b))
+        for model_ in models:
+            for a, b in pairs:
+                model_.addCollisionPair(pin.CollisionPair(a, b))
         self.geometry_model = gm
         self.pairs = tuple(pairs)
         names = [g.name for g in gm.geometryObjects]
         self.pair_names = tuple((names[a], names[b]) for a, b in pairs)
         self.n_channels = len(pairs)
-        self.pair_distances = PairDistances([g.geometry for g in gm.geometryObjects], pairs)
+        geometries = [g.geometry for g in gm.geometryObjects]
+        self.pair_distances: PairDistances | MeshCascade
+        if self.geometry == "mesh":
+            self.pair_distances = MeshCascade(geometries, hull_model, pairs, self.padding)
+        else:
+            self.pair_distances = PairDistances(geometries, pairs)
         self.pair_travel = PairTravel(model, gm, n_robot, pairs)
         self.bounds = self.pair_travel.bounds
         self.endpoint_cache = EndpointCache(CACHE_SIZE)
@@ -213,7 +225,12 @@ class CollisionChecker:
         """
         scratch = getattr(self._local, "scratch", None)
         if scratch is None:
-            scratch = self._local.scratch = (self.model.createData(), new_geometry_data(self.geometry_model))
+            distances = self.pair_distances
+            geometry_data = (
+                distances.new_geometry_data(self.geometry_model) if isinstance(distances, MeshCascade)
+                else new_geometry_data(self.geometry_model)
+            )
+            scratch = self._local.scratch = (self.model.createData(), geometry_data)
         return scratch
 
     @property
@@ -333,7 +350,7 @@ class CollisionChecker:
             bound=self.bound,
             tolerance=self.tolerance,
             max_evaluations=self.max_evaluations,
-            convex_hulls=self.convex_hulls,
+            geometry=self.geometry,
             try_tight=self.try_tight,
         )
         return (_rebuild_checker, (None if on_scene_robot else self.robot, self.scene, options))
@@ -343,6 +360,39 @@ class CollisionChecker:
             f"CollisionChecker({self.robot.name!r}, pairs={self.n_channels}, "
             f"self_collision={self.self_collision}, padding={self.padding}, bound={self.bound!r})"
         )
+
+
+GEOMETRIES = ("mesh", "hull")
+DEFAULT_GEOMETRY = "mesh"
+
+
+def _geometry_option(geometry: str | None, convex_hulls: bool | None) -> str:
+    """The ``geometry`` a checker uses from its two options (``convex_hulls`` the older one).
+
+    Raises:
+        BadParameterError: an unknown ``geometry``, or one that contradicts ``convex_hulls``.
+    """
+    if geometry is None:
+        if convex_hulls is None:
+            return DEFAULT_GEOMETRY
+        return "hull" if convex_hulls else "mesh"
+    if geometry not in GEOMETRIES:
+        raise BadParameterError(f"geometry must be one of {GEOMETRIES}, got {geometry!r}")
+    if convex_hulls is not None and bool(convex_hulls) != (geometry == "hull"):
+        raise BadParameterError(
+            f"convex_hulls={convex_hulls!r} contradicts geometry={geometry!r} "
+            "(convex_hulls=True is geometry='hull'; pass one of the two)"
+        )
+    return geometry
+
+
+def _with_hulls(geometry_model: pin.GeometryModel) -> pin.GeometryModel:
+    """``geometry_model`` with every mesh (BVH) replaced by its convex hull (coal's qhull), in place."""
+    for g in geometry_model.geometryObjects:
+        if isinstance(g.geometry, coal.BVHModelBase):
+            g.geometry.buildConvexHull(True, "Qt")
+            g.geometry = g.geometry.convex
+    return geometry_model
 
 
 def _rebuild_checker(robot, scene, options):
