@@ -31,6 +31,12 @@ def surface_points(geometry, placement: pin.SE3) -> np.ndarray:
         local = geometry.radius * fibonacci_sphere(40)
     elif isinstance(geometry, coal.ConvexBase):
         local = np.array(geometry.points())
+    elif isinstance(geometry, coal.BVHModelBase):
+        # a point's travel is convex in the point, so the hull's vertices (mesh vertices)
+        # are the ones that travel farthest
+        if geometry.convex is None:
+            geometry.buildConvexHull(True, "Qt")
+        local = np.array(geometry.convex.points())
     else:
         raise TypeError(type(geometry))
     return local @ placement.rotation.T + placement.translation

@@ -327,8 +327,10 @@ def test_pairs_skip_fixed_adjacent_and_srdf_disabled(ur5_checker):
     irb = CollisionChecker(bin_scene.robot, bin_scene)
     assert not any(a == "base_link_0" for a, _ in irb.pair_names)
     assert all(
-        isinstance(g.geometry, coal.ConvexBase) for g in ur5_checker.geometry_model.geometryObjects[:7]
-    )
+        isinstance(g.geometry, coal.BVHModelBase) for g in ur5_checker.geometry_model.geometryObjects[:7]
+    )  # the meshes by default (geometry="mesh"); geometry="hull" replaces them by their hulls
+    hulls = CollisionChecker(ur5_checker.robot, ur5_checker.scene, geometry="hull")
+    assert all(isinstance(g.geometry, coal.ConvexBase) for g in hulls.geometry_model.geometryObjects[:7])
 
 
 def test_single_configurations_and_paths(ur5_checker):

@@ -196,3 +196,30 @@ class MeshCascade:
                 counts[2] += 1
                 best = max(best, gap_corrected(distance(geometry_model, geometry_data, c).min_distance))
             d[i] = best
+
+    def tiers(
+        self,
+        model: pin.Model,
+        data: pin.Data,
+        geometry_model: pin.GeometryModel,
+        geometry_data: pin.GeometryData,
+        q: np.ndarray,
+        channel: int,
+    ) -> tuple[float, float, float]:
+        """Every tier's lower bound for one pair at ``q`` (for tests and benchmarks).
+
+        ``(hull, mesh collision, exact mesh)`` [m], each made a lower bound as the module
+        says; the collision bound is NaN when the query reports a collision, and the mesh
+        ones are NaN for a pair without a mesh.
+        """
+        channels = np.array([channel], dtype=np.intp)
+        pin.updateGeometryPlacements(model, data, geometry_model, geometry_data, q)
+        hull_data = self._local.hull_data
+        pin.updateGeometryPlacements(model, data, self.hull_model, hull_data)
+        hull = float(self.hull_distances.at(model, data, self.hull_model, hull_data, q, channels)[0])
+        if not self.is_mesh[channel]:
+            return hull, np.nan, np.nan
+        touching = pin.computeCollision(geometry_model, geometry_data, channel)
+        bound = np.nan if touching else gap_corrected(geometry_data.collisionResults[channel].distance_lower_bound)
+        exact = gap_corrected(pin.computeDistance(geometry_model, geometry_data, channel).min_distance)
+        return hull, bound, exact
