@@ -179,7 +179,10 @@ class CollisionChecker:
         obstacles = tuple(self.scene.obstacles) if self.scene is not None else ()
         gm = robot.collision_model.copy()
         self.n_robot_geometries = n_robot = gm.ngeoms
-        if self.geometry == "mesh":  # the meshes, and their hulls for the cascade's first tier
+        cascade = self.geometry == "mesh" and any(
+            isinstance(g.geometry, coal.BVHModelBase) for g in gm.geometryObjects
+        )
+        if cascade:  # the meshes, and their hulls for the cascade's first tier
             hull_model = _with_hulls(robot.collision_model.copy())
             models = (gm, hull_model)
         else:
@@ -204,7 +207,7 @@ class CollisionChecker:
         self.n_channels = len(pairs)
         geometries = [g.geometry for g in gm.geometryObjects]
         self.pair_distances: PairDistances | MeshCascade
-        if self.geometry == "mesh":
+        if cascade:
             self.pair_distances = MeshCascade(geometries, hull_model, pairs, self.padding)
         else:
             self.pair_distances = PairDistances(geometries, pairs)

@@ -121,7 +121,6 @@ class MeshCascade:
         self.hull_distances = PairDistances([g.geometry for g in hull_model.geometryObjects], pairs)
         mesh = [isinstance(g, coal.BVHModelBase) for g in mesh_geometries]
         self.is_mesh = np.array([mesh[a] or mesh[b] for a, b in pairs], dtype=bool).reshape(-1)
-        self.any_mesh = bool(self.is_mesh.any())
         self.refine_below = float(padding) + REFINE_BELOW
         self.exact_below = float(padding) + EXACT_BELOW
         self._local = _Scratch(hull_model)
@@ -149,12 +148,12 @@ class MeshCascade:
         """Lower bounds [m] of the mesh distances of ``channels`` at ``q`` (the cascade).
 
         ``geometry_data`` must come from :meth:`new_geometry_data`. Runs the forward
-        kinematics once; both models' placements follow from it.
+        kinematics and the hulls' placements; the meshes' placements only when a pair
+        needs tier 2 (one Pinocchio call fewer per configuration otherwise).
         """
-        pin.updateGeometryPlacements(model, data, geometry_model, geometry_data, q)  # FK too
         scratch = self._local
         hull_data = scratch.hull_data
-        pin.updateGeometryPlacements(model, data, self.hull_model, hull_data)
+        pin.updateGeometryPlacements(model, data, self.hull_model, hull_data, q)  # FK too
         hd = self.hull_distances
         compute, floor = pin.computeDistance, SQRT_GJK_GAP
         gaps, margins = hd._gaps, hd._margins
@@ -166,10 +165,11 @@ class MeshCascade:
         ])
         counts = scratch.counts
         counts[0] += len(d)
-        if not self.any_mesh:
+        if not d.size or d.min() > self.refine_below:
             return d
         low = np.flatnonzero((d <= self.refine_below) & self.is_mesh[channels])
         if low.size:
+            pin.updateGeometryPlacements(model, data, geometry_model, geometry_data)  # data.oMi is set
             self._refine(d, low, channels, geometry_model, geometry_data, counts)
         return d
 
