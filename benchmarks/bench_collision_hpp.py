@@ -37,7 +37,6 @@ import pinocchio as pin
 
 from dvc_pin import CollisionChecker, load_scene
 
-
 _KEEP: list = []  # HPP objects live until the process ends (freeing them may crash)
 
 
@@ -52,11 +51,13 @@ def hpp_validators(scene):
         return None
     robot = scene.robot
     device = hpp_pinocchio.Device(robot.name)
-    hpp_urdf.loadModel(device, 0, "", "anchor", str(robot.urdf_path), str(robot.srdf_path), pin.SE3.Identity())
+    urdf, srdf = str(robot.urdf_path), str(robot.srdf_path)
+    hpp_urdf.loadModel(device, 0, "", "anchor", urdf, srdf, pin.SE3.Identity())
     gm = device.geomModel()
     n_robot = gm.ngeoms
     for obstacle in scene.obstacles:
-        k = gm.addGeometryObject(pin.GeometryObject(obstacle.name, 0, 0, obstacle.placement, obstacle.geometry))
+        go = pin.GeometryObject(obstacle.name, 0, 0, obstacle.placement, obstacle.geometry)
+        k = gm.addGeometryObject(go)
         for a in range(n_robot):
             if gm.geometryObjects[a].parentJoint != 0:
                 gm.addCollisionPair(pin.CollisionPair(a, k))
@@ -126,8 +127,8 @@ def main(argv=None):
                 free[name][i] = ok
 
     reference = "HPP Progressive(0.001)" if hpp else "dvc_pin hull"
-    print(f"\n== UR5 among three boxes, self-collision, {len(paths)} paths, {mesh.n_channels} pairs (dvc_pin); "
-          f"ratios against {reference}")
+    print(f"\n== UR5 among three boxes, self-collision, {len(paths)} paths, "
+          f"{mesh.n_channels} pairs (dvc_pin); ratios against {reference}")
     print(f"{'method':<26}{'mean ms':>9}{'median ms':>11}{'ratio med':>11}{'ratio mean':>12}"
           f"{'slow 1%':>9}{'queries':>9}{'us/query':>10}{'free':>6}")
     ref = times[reference]
@@ -138,7 +139,8 @@ def main(argv=None):
         per_query = f"{1e6 * t.sum() / q.sum():>10.1f}" if q is not None and q.sum() else f"{'-':>10}"
         n_queries = f"{q.mean():>9.0f}" if q is not None else f"{'-':>9}"
         print(f"{name:<26}{1e3 * t.mean():>9.3f}{1e3 * np.median(t):>11.3f}{np.median(t / ref):>11.2f}"
-              f"{t.mean() / ref.mean():>12.2f}{100 * slow:>8.1f}%{n_queries}{per_query}{int(free[name].sum()):>6}")
+              f"{t.mean() / ref.mean():>12.2f}{100 * slow:>8.1f}%{n_queries}{per_query}"
+              f"{int(free[name].sum()):>6}")
     h1, h2, h3 = mesh.pair_distances.tier_counts()
     print(f"mesh cascade: {h1} hull distances, {h2} mesh collision bounds ({100 * h2 / max(h1, 1):.1f}%), "
           f"{h3} exact mesh distances ({100 * h3 / max(h1, 1):.2f}%)")
@@ -152,8 +154,8 @@ def main(argv=None):
     colliding = np.zeros(len(paths), dtype=bool)
     for i in np.flatnonzero(claimed):
         colliding[i] = dense_collides(mesh, *paths[i], args.dense)
-    print(f"dense re-check ({args.dense} samples, coal's mesh test) of {int(claimed.sum())} paths called free, "
-          f"{clock() - t:.1f} s: {int(colliding.sum())} collide")
+    print(f"dense re-check ({args.dense} samples, coal's mesh test) of {int(claimed.sum())} paths "
+          f"called free, {clock() - t:.1f} s: {int(colliding.sum())} collide")
     for name in names:
         print(f"  unsound verdicts, {name}: {int((free[name] & colliding).sum())}")
 

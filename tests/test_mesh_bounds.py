@@ -1,4 +1,4 @@
-"""The hull-first cascade of mesh lower bounds (dvc_pin.collision.mesh_bounds) against coal's exact distances."""
+"""The hull-first cascade of mesh lower bounds (dvc_pin.collision.mesh_bounds) against exact distances."""
 
 from __future__ import annotations
 

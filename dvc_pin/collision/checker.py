@@ -21,10 +21,14 @@ Modelling choices:
 - Geometry that never moves (attached to the universe, e.g. the IRB6600's base box
   standing on the floor) is not paired with obstacles: its clearance is a constant of
   the scene, and the base touching the floor is not a collision of the motion.
-- Robot meshes (UR, Panda) are replaced by their convex hulls (coal's qhull). A hull
-  encloses its mesh, so a motion certified against it is free for the mesh too; GJK on
-  a hull is fast, and its vertices give the bound's support points. Pass
-  ``convex_hulls=False`` to keep the BVH meshes (slower, and a mesh is a surface).
+- Robot meshes (UR, Panda) are checked as meshes by default (``geometry="mesh"``, the
+  geometry the URDF gives): each mesh pair's clearance is the hull-first cascade of
+  :mod:`dvc_pin.collision.mesh_bounds` — the convex hulls' distance (a lower bound, as
+  a hull encloses its mesh), then only where that is small coal's mesh collision query
+  with its distance lower bound, then only where that is small the exact mesh
+  distance. ``geometry="hull"`` (or the older ``convex_hulls=True``) checks the hulls
+  instead: a little faster, and conservative — a motion free for the meshes whose hulls
+  overlap is rejected (4% of the UR5's free random paths).
 - ``padding`` [m] is a clearance the motion must keep (the engine's threshold).
 - Clearances are coal's distances ``d`` with GJK run to an absolute duality-gap
   tolerance of 1e-9, reported as ``d - 1e-9 / d``: a lower bound on the true distance,
@@ -72,7 +76,7 @@ from dvc_pin.certifier.reasons import collision_reason
 from dvc_pin.collision.bounds import PROVIDERS
 from dvc_pin.collision.cache import CACHE_SIZE, EndpointCache
 from dvc_pin.collision.distances import PairDistances, new_geometry_data
-from dvc_pin.collision.mesh_bounds import MeshCascade
+from dvc_pin.collision.mesh_bounds import MeshCascade, geometry_option, with_hulls
 from dvc_pin.collision.pair_travel import PairTravel
 from dvc_pin.collision.pairs import RobotGeometries, collision_pairs, srdf_disabled_pairs
 from dvc_pin.collision.provider import CollisionProvider
@@ -102,18 +106,22 @@ class CollisionChecker:
             see :mod:`dvc_pin.collision.bounds`.
         tolerance: a sample closer than ``padding + tolerance`` fails the check [m].
         max_evaluations: cap on Eq. (1) tests per check (reaching it = not free).
-        convex_hulls: replace robot meshes by their convex hulls (see module docs).
+        convex_hulls: the older switch of ``geometry``: True is ``"hull"``, False
+            ``"mesh"``; None (the default) follows ``geometry``.
         try_tight: the segment bound is tried only for pairs whose config-independent
             ℓ fails Eq. (1) by less than this factor (``room > try_tight · ℓ``); the
             others are split at once. A speed knob: every value is sound. The default 0
             tries it for every pair the cheap bound fails, so ``"tight"`` tests the
             smaller of the two bounds everywhere (computed lazily: the segment bound only
             where the config-independent one does not already pass).
+        geometry: ``"mesh"`` (the default: verdicts on the robot's meshes, by the
+            cascade of lower bounds of :mod:`dvc_pin.collision.mesh_bounds`) or
+            ``"hull"`` (the meshes' convex hulls; conservative). See the module docs.
 
     Attributes:
         model: the robot's Pinocchio model.
-        geometry_model: the robot's geometries (hulls), then the scene's obstacles, with
-            the checked pairs as its collision pairs.
+        geometry_model: the robot's geometries (meshes, or hulls with ``geometry="hull"``),
+            then the scene's obstacles, with the checked pairs as its collision pairs.
         n_robot_geometries: how many of its geometries are the robot's (the first ones).
         pairs: the checked pairs ``(a, b)`` of geometry indices, in channel order.
         pair_names: their geometry names.
@@ -128,7 +136,8 @@ class CollisionChecker:
 
     Raises:
         BadParameterError: a bad ``bound``, ``padding``, ``tolerance``,
-            ``max_evaluations`` or ``try_tight``, or an SRDF that cannot be read.
+            ``max_evaluations``, ``try_tight`` or ``geometry`` (or one contradicting
+            ``convex_hulls``), or an SRDF that cannot be read.
     """
 
     def __init__(
@@ -156,7 +165,7 @@ class CollisionChecker:
             raise BadParameterError(f"max_evaluations must be at least 1, got {max_evaluations!r}")
         if not (np.isfinite(try_tight) and 0 <= try_tight <= 1):
             raise BadParameterError(f"try_tight must be a number in [0, 1], got {try_tight!r}")
-        geometry = _geometry_option(geometry, convex_hulls)
+        geometry = geometry_option(geometry, convex_hulls)
         self.robot = robot
         self.scene = scene
         self.self_collision = bool(self_collision)
@@ -183,10 +192,10 @@ class CollisionChecker:
             isinstance(g.geometry, coal.BVHModelBase) for g in gm.geometryObjects
         )
         if cascade:  # the meshes, and their hulls for the cascade's first tier
-            hull_model = _with_hulls(robot.collision_model.copy())
-            models = (gm, hull_model)
+            hull_model = with_hulls(robot.collision_model.copy())
+            models: tuple[pin.GeometryModel, ...] = (gm, hull_model)
         else:
-            gm = _with_hulls(gm)
+            gm = gm if self.geometry == "mesh" else with_hulls(gm)
             models = (gm,)
         for model_ in models:
             for obstacle in obstacles:
@@ -363,39 +372,6 @@ class CollisionChecker:
             f"CollisionChecker({self.robot.name!r}, pairs={self.n_channels}, "
             f"self_collision={self.self_collision}, padding={self.padding}, bound={self.bound!r})"
         )
-
-
-GEOMETRIES = ("mesh", "hull")
-DEFAULT_GEOMETRY = "mesh"
-
-
-def _geometry_option(geometry: str | None, convex_hulls: bool | None) -> str:
-    """The ``geometry`` a checker uses from its two options (``convex_hulls`` the older one).
-
-    Raises:
-        BadParameterError: an unknown ``geometry``, or one that contradicts ``convex_hulls``.
-    """
-    if geometry is None:
-        if convex_hulls is None:
-            return DEFAULT_GEOMETRY
-        return "hull" if convex_hulls else "mesh"
-    if geometry not in GEOMETRIES:
-        raise BadParameterError(f"geometry must be one of {GEOMETRIES}, got {geometry!r}")
-    if convex_hulls is not None and bool(convex_hulls) != (geometry == "hull"):
-        raise BadParameterError(
-            f"convex_hulls={convex_hulls!r} contradicts geometry={geometry!r} "
-            "(convex_hulls=True is geometry='hull'; pass one of the two)"
-        )
-    return geometry
-
-
-def _with_hulls(geometry_model: pin.GeometryModel) -> pin.GeometryModel:
-    """``geometry_model`` with every mesh (BVH) replaced by its convex hull (coal's qhull), in place."""
-    for g in geometry_model.geometryObjects:
-        if isinstance(g.geometry, coal.BVHModelBase):
-            g.geometry.buildConvexHull(True, "Qt")
-            g.geometry = g.geometry.convex
-    return geometry_model
 
 
 def _rebuild_checker(robot, scene, options):

@@ -50,8 +50,19 @@ import numpy as np
 import pinocchio as pin
 
 from dvc_pin.collision.distances import GJK_GAP, ROUNDING, SQRT_GJK_GAP, PairDistances, new_geometry_data
+from dvc_pin.errors import BadParameterError
 
-__all__ = ["EXACT_BELOW", "REFINE_BELOW", "MeshCascade", "configure_collision_requests", "gap_corrected"]
+__all__ = [
+    "DEFAULT_GEOMETRY",
+    "EXACT_BELOW",
+    "GEOMETRIES",
+    "REFINE_BELOW",
+    "MeshCascade",
+    "configure_collision_requests",
+    "gap_corrected",
+    "geometry_option",
+    "with_hulls",
+]
 
 REFINE_BELOW = 0.005  # [m] a hull bound at or below padding + this asks for the mesh bounds
 EXACT_BELOW = 0.001  # [m] a mesh collision bound at or below padding + this asks for the exact distance
@@ -81,6 +92,39 @@ def configure_collision_requests(geometry_data: pin.GeometryData) -> None:
             warnings.simplefilter("ignore", DeprecationWarning)
             request.enable_distance_lower_bound = True
             request.enable_cached_gjk_guess = False
+
+
+GEOMETRIES = ("mesh", "hull")
+DEFAULT_GEOMETRY = "mesh"
+
+
+def geometry_option(geometry: str | None, convex_hulls: bool | None) -> str:
+    """The ``geometry`` a checker uses from its two options (``convex_hulls`` the older one).
+
+    Raises:
+        BadParameterError: an unknown ``geometry``, or one that contradicts ``convex_hulls``.
+    """
+    if geometry is None:
+        if convex_hulls is None:
+            return DEFAULT_GEOMETRY
+        return "hull" if convex_hulls else "mesh"
+    if geometry not in GEOMETRIES:
+        raise BadParameterError(f"geometry must be one of {GEOMETRIES}, got {geometry!r}")
+    if convex_hulls is not None and bool(convex_hulls) != (geometry == "hull"):
+        raise BadParameterError(
+            f"convex_hulls={convex_hulls!r} contradicts geometry={geometry!r} "
+            "(convex_hulls=True is geometry='hull'; pass one of the two)"
+        )
+    return geometry
+
+
+def with_hulls(geometry_model: pin.GeometryModel) -> pin.GeometryModel:
+    """``geometry_model`` with every mesh (BVH) replaced by its convex hull (coal's qhull), in place."""
+    for g in geometry_model.geometryObjects:
+        if isinstance(g.geometry, coal.BVHModelBase):
+            g.geometry.buildConvexHull(True, "Qt")
+            g.geometry = g.geometry.convex
+    return geometry_model
 
 
 class _Scratch(threading.local):
@@ -220,6 +264,7 @@ class MeshCascade:
         if not self.is_mesh[channel]:
             return hull, np.nan, np.nan
         touching = pin.computeCollision(geometry_model, geometry_data, channel)
-        bound = np.nan if touching else gap_corrected(geometry_data.collisionResults[channel].distance_lower_bound)
+        lower = geometry_data.collisionResults[channel].distance_lower_bound
+        bound = np.nan if touching else gap_corrected(lower)
         exact = gap_corrected(pin.computeDistance(geometry_model, geometry_data, channel).min_distance)
         return hull, bound, exact
