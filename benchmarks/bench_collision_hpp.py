@@ -22,7 +22,7 @@ by coal's exact mesh collision test at ``--dense`` evenly spaced configurations;
 *unsound* verdict is "free" on a path with a colliding sample (on hulls too: a hull
 encloses its mesh, so hull-free must be mesh-free). Run:
 
-    python benchmarks/bench_collision_hpp.py [--paths 200] [--dense 2000] [--seed 0]
+    python benchmarks/bench_collision_hpp.py [--paths 200] [--dense 2000] [--seed 0] [--no-exact]
 """
 
 from __future__ import annotations
@@ -95,6 +95,7 @@ def main(argv=None):
     parser.add_argument("--paths", type=int, default=200, help="random straight paths")
     parser.add_argument("--dense", type=int, default=2000, help="samples of the soundness re-check")
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--no-exact", action="store_true", help="skip the exact-mesh column (slow)")
     args = parser.parse_args(argv)
     rng = np.random.default_rng(args.seed)
     scene = load_scene("ur5_boxes")
@@ -104,6 +105,8 @@ def main(argv=None):
     exact = CollisionChecker(robot, scene, self_collision=True, geometry="mesh")
     exact.pair_distances.refine_below = exact.pair_distances.exact_below = np.inf  # every mesh pair exact
     checkers = {"dvc_pin hull": hull, "dvc_pin mesh": mesh, "dvc_pin mesh, exact": exact}
+    if args.no_exact:
+        del checkers["dvc_pin mesh, exact"]
     paths = free_paths(robot, mesh, rng, args.paths)
     hpp = hpp_validators(scene)
     names = list(checkers) + (list(hpp[1]) if hpp else [])

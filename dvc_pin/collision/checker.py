@@ -47,7 +47,8 @@ Modelling choices:
   distance call writes) are one per thread.
 
 Choosing a bound (``benchmarks/bench_collision.py``, 500 IRB6600 segments near the bin
-and 200 whole-range UR5 segments with self-collision, on a shared 2-core machine):
+and 200 whole-range UR5 segments with self-collision, UR5 on hulls, on a shared 2-core
+machine; ``benchmarks/bench_collision_hpp.py`` compares hulls, meshes and HPP):
 ``"exact"`` needs the fewest Eq. (1) tests (98 / 228 per segment), ``"tight"`` (the
 default: the smaller of the config-independent and the segment bound, the latter
 computed only for the pairs the former does not clear) a few more (106 / 276),
