@@ -433,7 +433,9 @@ def test_collision_checks_both_ways_and_repeated_agree_with_the_oracle(
     3e-5 m slack; no case here comes that close."""
     scene = dvc_pin.load_scene(DATA / scene_file)
     robot = scene.robot
-    chk = CollisionChecker(robot, scene, self_collision=self_collision, padding=padding)
+    # on the hulls: the oracle's exact mesh distances would cost ~0.3 ms a pair and step
+    # (the meshes' verdicts are checked against them in tests/test_mesh_bounds.py)
+    chk = CollisionChecker(robot, scene, self_collision=self_collision, padding=padding, geometry="hull")
     gd = _oracle_geometry_data(chk)
     rng = np.random.default_rng(600 + len(scene_file))
     free = blocked = 0

@@ -196,15 +196,21 @@ def _dense_min_distance(checker, q_a, q_b, n=1001):
     return lowest
 
 
-@pytest.mark.parametrize("scene_name", ["bin_picking", "ur5_boxes"])
-def test_the_certified_clearance_bound_holds_along_the_motion(scene_name):
-    """(d_a + d_b - ℓ)/2 over the certified pieces is below every pair's distance at every s."""
+@pytest.mark.parametrize(
+    ("scene_name", "geometry", "n_segments", "n_samples"),
+    [("bin_picking", "mesh", 25, 1001), ("ur5_boxes", "hull", 25, 1001), ("ur5_boxes", "mesh", 5, 301)],
+)
+def test_the_certified_clearance_bound_holds_along_the_motion(scene_name, geometry, n_segments, n_samples):
+    """(d_a + d_b - ℓ)/2 over the certified pieces is below every pair's distance at every s.
+
+    On the UR5's meshes the oracle is coal's exact mesh distance (~0.3 ms a pair): fewer cases.
+    """
     scene = load_scene(scene_name)
     robot = scene.robot
-    checker = CollisionChecker(robot, scene, self_collision=scene_name == "ur5_boxes")
+    checker = CollisionChecker(robot, scene, self_collision=scene_name == "ur5_boxes", geometry=geometry)
     rng = np.random.default_rng(77)
     checked = 0
-    while checked < 25:
+    while checked < n_segments:
         if scene_name == "bin_picking":
             q_a, q_b = configurations_in_volume(scene, checker, rng, 2, _NEAR_BIN_SPREAD)
         else:
@@ -214,7 +220,7 @@ def test_the_certified_clearance_bound_holds_along_the_motion(scene_name):
         if not result.collision_free:
             assert np.isnan(result.clearance_lower_bound)
             continue
-        dense = _dense_min_distance(checker, q_a, q_b)
+        dense = _dense_min_distance(checker, q_a, q_b, n_samples)
         assert 0.0 < result.clearance_lower_bound <= dense + 1e-12, (q_a, q_b)
         assert result.clearance_lower_bound <= result.min_sampled_clearance
         checked += 1
