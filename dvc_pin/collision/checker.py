@@ -25,10 +25,14 @@ Modelling choices:
 - Geometry that never moves (attached to the universe, e.g. the IRB6600's base box
   standing on the floor) is not paired with obstacles: its clearance is a constant of
   the scene, and the base touching the floor is not a collision of the motion.
-- Robot meshes (UR, Panda) are replaced by their convex hulls (coal's qhull). A hull
-  encloses its mesh, so a motion certified against it is free for the mesh too; GJK on
-  a hull is fast, and its vertices give the bound's support points. Pass
-  ``convex_hulls=False`` to keep the BVH meshes (slower, and a mesh is a surface).
+- Robot meshes (UR, Panda) are checked as meshes by default (``geometry="mesh"``, the
+  geometry the URDF gives): each mesh pair's clearance is the hull-first cascade of
+  :mod:`dvc_pin.collision.mesh_bounds` — the convex hulls' distance (a lower bound, as
+  a hull encloses its mesh), then only where that is small coal's mesh collision query
+  with its distance lower bound, then only where that is small the exact mesh
+  distance. ``geometry="hull"`` (or the older ``convex_hulls=True``) checks the hulls
+  instead: a little faster, and conservative — a motion free for the meshes whose hulls
+  overlap is rejected (4% of the UR5's free random paths).
 - ``padding`` [m] is a clearance the motion must keep (the engine's threshold).
 - Clearances are coal's distances ``d`` with GJK run to an absolute duality-gap
   tolerance of 1e-9, reported as ``d - 1e-9 / d``: a lower bound on the true distance,
@@ -47,7 +51,8 @@ Modelling choices:
   distance call writes) are one per thread.
 
 Choosing a bound (``benchmarks/bench_collision.py``, 500 IRB6600 segments near the bin
-and 200 whole-range UR5 segments with self-collision, on a shared 2-core machine):
+and 200 whole-range UR5 segments with self-collision, UR5 on hulls, on a shared 2-core
+machine; ``benchmarks/bench_collision_hpp.py`` compares hulls, meshes and HPP):
 ``"exact"`` needs the fewest Eq. (1) tests (98 / 228 per segment), ``"tight"`` (the
 default: the smaller of the config-independent and the segment bound, the latter
 computed only for the pairs the former does not clear) a few more (106 / 276),
@@ -68,9 +73,6 @@ tests with self-collision, the default — 28.7 s, 36.2 s and 47.4 s.
 
 from __future__ import annotations
 
-import dataclasses
-import hashlib
-import json
 import threading
 from pathlib import Path
 from typing import Any
@@ -85,15 +87,16 @@ from dvc_pin.certifier.reasons import collision_reason
 from dvc_pin.collision.bounds import PROVIDERS
 from dvc_pin.collision.cache import CACHE_SIZE, EndpointCache
 from dvc_pin.collision.distances import PairDistances, new_geometry_data
+from dvc_pin.collision.identity import checker_fingerprint, checker_pickle
+from dvc_pin.collision.mesh_bounds import MeshCascade, geometry_option, with_hulls
 from dvc_pin.collision.options import check_options, check_waypoints
 from dvc_pin.collision.pair_travel import PairTravel
 from dvc_pin.collision.pairs import RobotGeometries, collision_pairs, srdf_disabled_pairs
 from dvc_pin.collision.provider import CollisionProvider
 from dvc_pin.collision.results import CollisionResult, CollisionWitness
-from dvc_pin.errors import ModelMismatchError
 from dvc_pin.kinematics import Robot
-from dvc_pin.scene.model import Scene, checked_obstacles
-from dvc_pin.shapes import check_placement, check_shape, geometry_objects_digest
+from dvc_pin.scene.model import checked_obstacles
+from dvc_pin.shapes import check_placement, check_shape
 
 __all__ = ["CollisionChecker"]
 
@@ -120,18 +123,22 @@ class CollisionChecker:
             see :mod:`dvc_pin.collision.bounds`.
         tolerance: a sample closer than ``padding + tolerance`` fails the check [m].
         max_evaluations: cap on Eq. (1) tests per check (reaching it = not free).
-        convex_hulls: replace robot meshes by their convex hulls (see module docs).
+        convex_hulls: the older switch of ``geometry``: True is ``"hull"``, False
+            ``"mesh"``; None (the default) follows ``geometry``.
         try_tight: the segment bound is tried only for pairs whose config-independent
             ℓ fails Eq. (1) by less than this factor (``room > try_tight · ℓ``); the
             others are split at once. A speed knob: every value is sound. The default 0
             tries it for every pair the cheap bound fails, so ``"tight"`` tests the
             smaller of the two bounds everywhere (computed lazily: the segment bound only
             where the config-independent one does not already pass).
+        geometry: ``"mesh"`` (the default: verdicts on the robot's meshes, by the
+            cascade of lower bounds of :mod:`dvc_pin.collision.mesh_bounds`) or
+            ``"hull"`` (the meshes' convex hulls; conservative). See the module docs.
 
     Attributes:
         model: the robot's Pinocchio model.
-        geometry_model: the robot's geometries (hulls), then the scene's obstacles, with
-            the checked pairs as its collision pairs.
+        geometry_model: the robot's geometries (meshes, or hulls with ``geometry="hull"``),
+            then the scene's obstacles, with the checked pairs as its collision pairs.
         n_robot_geometries: how many of its geometries are the robot's (the first ones).
         pairs: the checked pairs ``(a, b)`` of geometry indices, in channel order.
         pair_names: their geometry names.
@@ -146,7 +153,8 @@ class CollisionChecker:
 
     Raises:
         BadParameterError: a bad ``bound``, ``padding``, ``tolerance``,
-            ``max_evaluations`` or ``try_tight``, or an SRDF that cannot be read.
+            ``max_evaluations``, ``try_tight`` or ``geometry`` (or one contradicting
+            ``convex_hulls``), or an SRDF that cannot be read.
     """
 
     def __init__(
@@ -160,14 +168,18 @@ class CollisionChecker:
         bound: str = "tight",
         tolerance: float = 1e-6,
         max_evaluations: int = 200_000,
-        convex_hulls: bool = True,
+        convex_hulls: bool | None = None,
         try_tight: float = 0.0,
+        geometry: str | None = None,
     ):
+        flags = {"self_collision": self_collision}
+        if convex_hulls is not None:
+            flags["convex_hulls"] = convex_hulls
         padding, tolerance, max_evaluations, try_tight = check_options(
             robot, scene, bound=bound, padding=padding, tolerance=tolerance,
-            max_evaluations=max_evaluations, try_tight=try_tight, srdf=srdf,
-            flags={"self_collision": self_collision, "convex_hulls": convex_hulls},
+            max_evaluations=max_evaluations, try_tight=try_tight, srdf=srdf, flags=flags,
         )
+        geometry = geometry_option(geometry, convex_hulls)
         self.robot = robot
         self.scene = scene
         self.self_collision = bool(self_collision)
@@ -176,7 +188,8 @@ class CollisionChecker:
         self.bound = bound
         self.tolerance = float(tolerance)
         self.max_evaluations = int(max_evaluations)
-        self.convex_hulls = bool(convex_hulls)
+        self.geometry = geometry
+        self.convex_hulls = geometry == "hull"
         self.try_tight = float(try_tight)
         self._provider_class = PROVIDERS[bound]
         self._build()
@@ -186,21 +199,26 @@ class CollisionChecker:
         """The geometry model, the pairs and the read-only data of their clearances and bounds."""
         robot = self.robot
         self.model = model = robot.model
+        obstacles = checked_obstacles(self.scene)
         gm = robot.collision_model.copy()
         self.n_robot_geometries = n_robot = gm.ngeoms
         for g in gm.geometryObjects:  # before qhull sees a mesh: a flat one crashes it
             where = f"{robot.name}'s collision geometry {g.name!r}"
-            check_shape(g.geometry, where, as_convex=self.convex_hulls)
+            check_shape(g.geometry, where, as_convex=True)  # both options build hulls of meshes
             check_placement(g.placement, where)
-        if self.convex_hulls:
-            for g in gm.geometryObjects:
-                if isinstance(g.geometry, coal.BVHModelBase):
-                    g.geometry.buildConvexHull(True, "Qt")
-                    g.geometry = g.geometry.convex
-        obstacles = checked_obstacles(self.scene)
-        for obstacle in obstacles:
-            go = pin.GeometryObject(obstacle.name, 0, 0, obstacle.placement, obstacle.geometry)
-            gm.addGeometryObject(go)
+        cascade = self.geometry == "mesh" and any(
+            isinstance(g.geometry, coal.BVHModelBase) for g in gm.geometryObjects
+        )
+        if cascade:  # the meshes, and their hulls for the cascade's first tier
+            hull_model = with_hulls(robot.collision_model.copy())
+            models: tuple[pin.GeometryModel, ...] = (gm, hull_model)
+        else:
+            gm = gm if self.geometry == "mesh" else with_hulls(gm)
+            models = (gm,)
+        for model_ in models:
+            for obstacle in obstacles:
+                go = pin.GeometryObject(obstacle.name, 0, 0, obstacle.placement, obstacle.geometry)
+                model_.addGeometryObject(go)
         disabled = srdf_disabled_pairs(self.srdf, robot.srdf_path) if self.self_collision else set()
         if self.self_collision and self.scene is not None:  # the scene's touch_links
             disabled |= set(getattr(self.scene, "allowed_contacts", ()))
@@ -208,14 +226,20 @@ class CollisionChecker:
             RobotGeometries.of(model, gm, n_robot), len(obstacles),
             self_collision=self.self_collision, disabled=disabled,
         )
-        for a, b in pairs:
-            gm.addCollisionPair(pin.CollisionPair(a, b))
+        for model_ in models:
+            for a, b in pairs:
+                model_.addCollisionPair(pin.CollisionPair(a, b))
         self.geometry_model = gm
         self.pairs = tuple(pairs)
         names = [g.name for g in gm.geometryObjects]
         self.pair_names = tuple((names[a], names[b]) for a, b in pairs)
         self.n_channels = len(pairs)
-        self.pair_distances = PairDistances([g.geometry for g in gm.geometryObjects], pairs)
+        geometries = [g.geometry for g in gm.geometryObjects]
+        self.pair_distances: PairDistances | MeshCascade
+        if cascade:
+            self.pair_distances = MeshCascade(geometries, hull_model, pairs, self.padding)
+        else:
+            self.pair_distances = PairDistances(geometries, pairs)
         self.pair_travel = PairTravel(model, gm, n_robot, pairs)
         self.bounds = self.pair_travel.bounds
         self.endpoint_cache = EndpointCache(CACHE_SIZE)
@@ -233,7 +257,12 @@ class CollisionChecker:
         """
         scratch = getattr(self._local, "scratch", None)
         if scratch is None:
-            scratch = self._local.scratch = (self.model.createData(), new_geometry_data(self.geometry_model))
+            distances = self.pair_distances
+            geometry_data = (
+                distances.new_geometry_data(self.geometry_model) if isinstance(distances, MeshCascade)
+                else new_geometry_data(self.geometry_model)
+            )
+            scratch = self._local.scratch = (self.model.createData(), geometry_data)
         return scratch
 
     @property
@@ -348,69 +377,20 @@ class CollisionChecker:
             bound=self.bound,
             tolerance=self.tolerance,
             max_evaluations=self.max_evaluations,
-            convex_hulls=self.convex_hulls,
+            geometry=self.geometry,
             try_tight=self.try_tight,
         )
 
     def fingerprint(self) -> str:
-        """sha256 (hex) of everything the checker's verdicts depend on.
-
-        The robot's :meth:`~dvc_pin.kinematics.Robot.fingerprint` (joints, limits, frames,
-        collision geometry, SRDF), every geometry the checker actually checks (the robot's
-        hulls and each obstacle: name, placement and shape, :mod:`dvc_pin.shapes`' digests),
-        the checked pairs, and the settings. Two checkers with equal fingerprints give the
-        same verdicts; a copy unpickled in a pool worker must have its original's.
-        """
-        h = hashlib.sha256(b"dvc_pin.collision/1")
-        h.update(self.robot.fingerprint().encode())
-        geometry_objects_digest(h, self.geometry_model.geometryObjects)
-        h.update(json.dumps([list(p) for p in self.pair_names]).encode())
-        h.update(json.dumps({k: v if isinstance(v, (bool, int, float)) or v is None else str(v)
-                             for k, v in self._options().items()}, sort_keys=True).encode())
-        return h.hexdigest()
+        """sha256 (hex) of what the verdicts depend on (:mod:`dvc_pin.collision.identity`)."""
+        return checker_fingerprint(self)
 
     def __reduce__(self):
-        """Pickle compactly and exactly: the robot, the obstacles as shape specs, the settings.
-
-        The robot travels as its compact pickle (:class:`~dvc_pin.kinematics.Robot`: model,
-        collision meshes as arrays; its visual geometry, which no verdict needs, is left
-        out), with every edit made in code (added geometry, a moved base); the scene as its
-        values and obstacles (:mod:`dvc_pin.scene.model`), nothing re-read from its file.
-        A UR5 checker with self-collision pickles to about 0.2 MB. The copy is rebuilt
-        from these and must have this checker's :meth:`fingerprint`, shipped with it, or
-        unpickling raises :class:`~dvc_pin.errors.ModelMismatchError` (e.g. the robot
-        was edited after this checker was built, or its SRDF file changed).
-        """
-        robot = _without_visuals(self.robot)
-        scene = self.scene
-        if isinstance(scene, Scene):
-            scene = dataclasses.replace(
-                scene, robot=robot if scene.robot is self.robot else _without_visuals(scene.robot))
-        return (_rebuild_checker, (robot, scene, self._options(), self.fingerprint()))
+        """Pickle compactly and exactly (:mod:`dvc_pin.collision.identity`)."""
+        return checker_pickle(self)
 
     def __repr__(self) -> str:
         return (
             f"CollisionChecker({self.robot.name!r}, pairs={self.n_channels}, "
             f"self_collision={self.self_collision}, padding={self.padding}, bound={self.bound!r})"
         )
-
-
-def _without_visuals(robot: Robot) -> Robot:
-    """The robot with no visual geometry (sharing its model and collision geometry), to pickle."""
-    return Robot(robot.name, robot.model, robot.collision_model, pin.GeometryModel(),
-                 urdf_path=robot.urdf_path, srdf_path=robot.srdf_path, package_dirs=robot.package_dirs)
-
-
-def _rebuild_checker(robot: Robot, scene: Any, options: dict[str, Any], fingerprint: str) -> CollisionChecker:
-    """Unpickle a checker; refuse one that would not check the model it was pickled from."""
-    checker = CollisionChecker(robot, scene, **options)
-    mine = checker.fingerprint()
-    if mine != fingerprint:
-        raise ModelMismatchError(
-            f"the collision checker rebuilt from its pickle ({robot.name!r}, "
-            f"{checker.geometry_model.ngeoms - checker.n_robot_geometries} obstacles, "
-            f"{checker.n_channels} pairs) has fingerprint {mine[:12]}, not the original's "
-            f"{fingerprint[:12]}: it would check another model (the robot was edited after the "
-            "checker was built, or an SRDF file it reads changed); build the checker again"
-        )
-    return checker

@@ -71,7 +71,7 @@ FORMAT = "dvc_pin.planning/3"  # 3: content fingerprints of robot, scene and che
 # the collision checker's options that decide its verdicts, as CollisionChecker names them
 CHECKER_SETTINGS = (
     "self_collision", "srdf", "padding", "bound", "tolerance", "max_evaluations", "convex_hulls",
-    "try_tight",
+    "geometry", "try_tight",
 )
 _ROBOT_PARTS = {  # partial digest -> what it covers, for messages
     "joints": "its joints or joint limits",
