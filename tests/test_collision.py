@@ -438,7 +438,7 @@ def test_cli_check_collision(capsys):
     assert main(["check-collision", "bin_picking", "start", "nope"]) == 2
     assert "neither a named configuration" in capsys.readouterr().err
     assert main(["check-collision", "bin_picking", "start", "1,2"]) == 2
-    assert "must have 6 numbers" in capsys.readouterr().err
+    assert "must have shape (6,)" in capsys.readouterr().err
 
 
 def test_provider_used_directly_on_another_segment_stays_sound():
@@ -623,8 +623,8 @@ def test_geometry_edited_after_loading_is_refused_when_a_checker_is_built():
     flat.endModel()
     robot.collision_model.addGeometryObject(pin.GeometryObject("plate", 6, 0, pin.SE3.Identity(), flat))
     with pytest.raises(GeometryError, match="geometry 'plate'.*one plane.*convex_hulls=False"):
-        CollisionChecker(robot)
-    assert CollisionChecker(robot, convex_hulls=False).n_channels > 0  # a surface is allowed
+        CollisionChecker(robot, geometry="hull")
+    assert CollisionChecker(robot).n_channels > 0  # a surface is allowed (meshes, the default)
     robot.collision_model.geometryObjects[0].placement = pin.SE3(2 * np.eye(3), np.zeros(3))
     with pytest.raises(GeometryError, match="not a rotation"):
         CollisionChecker(robot, convex_hulls=False)

@@ -276,7 +276,9 @@ def test_four_threads_planning_on_one_roadmap_get_the_serial_plans(cell, lazy):
 
     roadmap = build()
     seeing = [q for q in roadmap.vertices if visibility.is_visible(q, target)]
-    ends = [(seeing[i], seeing[-1 - i]) for i in range(4)] + [(home, seeing[2]), (seeing[3], home)]
+    blind = next(q for q in roadmap.vertices if not visibility.is_visible(q, target))
+    ends = [(seeing[i], seeing[-1 - i]) for i in range(4)] + [(home, seeing[2]), (seeing[3], home),
+                                                              (seeing[0], blind)]  # one must fail
     queries = [(a, b, replan) for a, b in ends for replan in ("paper", "restart")]
 
     def plan(on, query):

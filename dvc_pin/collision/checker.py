@@ -204,13 +204,13 @@ class CollisionChecker:
         self.n_robot_geometries = n_robot = gm.ngeoms
         for g in gm.geometryObjects:  # before qhull sees a mesh: a flat one crashes it
             where = f"{robot.name}'s collision geometry {g.name!r}"
-            check_shape(g.geometry, where, as_convex=True)  # both options build hulls of meshes
+            check_shape(g.geometry, where, as_convex=self.geometry == "hull")
             check_placement(g.placement, where)
         cascade = self.geometry == "mesh" and any(
             isinstance(g.geometry, coal.BVHModelBase) for g in gm.geometryObjects
         )
         if cascade:  # the meshes, and their hulls for the cascade's first tier
-            hull_model = with_hulls(robot.collision_model.copy())
+            hull_model = with_hulls(robot.collision_model.copy(), keep_flat=True)
             models: tuple[pin.GeometryModel, ...] = (gm, hull_model)
         else:
             gm = gm if self.geometry == "mesh" else with_hulls(gm)

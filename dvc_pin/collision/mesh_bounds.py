@@ -51,6 +51,7 @@ import pinocchio as pin
 
 from dvc_pin.collision.distances import GJK_GAP, ROUNDING, SQRT_GJK_GAP, PairDistances, new_geometry_data
 from dvc_pin.errors import BadParameterError
+from dvc_pin.shapes import spans_3d
 
 __all__ = [
     "DEFAULT_GEOMETRY",
@@ -118,10 +119,18 @@ def geometry_option(geometry: str | None, convex_hulls: bool | None) -> str:
     return geometry
 
 
-def with_hulls(geometry_model: pin.GeometryModel) -> pin.GeometryModel:
-    """``geometry_model`` with every mesh (BVH) replaced by its convex hull (coal's qhull), in place."""
+def with_hulls(geometry_model: pin.GeometryModel, *, keep_flat: bool = False) -> pin.GeometryModel:
+    """``geometry_model`` with every mesh (BVH) replaced by its convex hull (coal's qhull), in place.
+
+    With ``keep_flat`` a mesh whose vertices do not span 3D (a plate given as a surface)
+    stays a mesh: it has no hull, and qhull would crash on it. In the cascade its "hull"
+    tier is then the mesh's own distance, still a lower bound of itself.
+    """
     for g in geometry_model.geometryObjects:
         if isinstance(g.geometry, coal.BVHModelBase):
+            vertices = np.array(g.geometry.vertices(), dtype=float).reshape(-1, 3)
+            if keep_flat and not spans_3d(vertices):
+                continue
             g.geometry.buildConvexHull(True, "Qt")
             g.geometry = g.geometry.convex
     return geometry_model
@@ -144,7 +153,7 @@ class MeshCascade:
 
     Args:
         mesh_geometries: the coal geometry of every object of the (mesh) geometry model.
-        hull_model: the same geometry model with every robot mesh replaced by its convex
+        hull_model: the same geometry model with every robot mesh (not a flat one) replaced by its convex
             hull, with the same collision pairs in the same order.
         pairs: the collision pairs ``(a, b)`` in channel order.
         padding: the checker's padding [m] (the refinement levels are above it).
