@@ -16,7 +16,13 @@ from dvc_pin.camera import PinholeCamera
 from dvc_pin.certifier import Certificate
 from dvc_pin.errors import BadParameterError, MissingPackageError
 
-__all__ = ["find_exits", "plot_bisection_tree", "plot_clearance", "plot_image_trajectory"]
+__all__ = [
+    "find_exits",
+    "plot_bisection_tree",
+    "plot_clearance",
+    "plot_image_trajectory",
+    "plot_sight_clearance",
+]
 
 
 def _axes(ax: Any) -> Any:
@@ -170,6 +176,48 @@ def plot_clearance(
     ax.legend(loc="best", fontsize="small")
     if title:
         ax.set_title(title)
+    return ax
+
+
+def plot_sight_clearance(
+    s: Any, clearance: Any, ax: Any = None, *, label: str = "sight line", occluders: Any = None,
+    title: str | None = None,
+) -> Any:
+    """The line of sight's clearance along a path, in millimetres (one curve per call).
+
+    Args:
+        s: ``(n,)`` path parameters (segment ``i`` spans ``[i, i + 1]``).
+        clearance: ``(n,)`` the sight segment's distance to its nearest occluder [m]
+            (e.g. :func:`dvc_pin.viz.sight.sight_profile`); ``<= 0`` is blocked, shaded red.
+        ax: the Axes to draw on; a new figure's when None.
+        label: the curve's legend entry.
+        occluders: ``(n,)`` names of the nearest occluder (or None); the blocking ones are
+            named in the legend.
+        title: the Axes' title.
+
+    Returns:
+        The Axes.
+    """
+    s = np.asarray(s, dtype=float)
+    d_mm = 1e3 * np.asarray(clearance, dtype=float)
+    if s.shape != d_mm.shape or s.ndim != 1:
+        raise BadParameterError(f"s and clearance must be 1-D of one length, got {s.shape}, {d_mm.shape}")
+    blocked = d_mm <= 0
+    if occluders is not None and blocked.any():
+        names = sorted({str(occluders[i]) for i in np.flatnonzero(blocked) if occluders[i] is not None})
+        label = f"{label} (blocked by {', '.join(names)})" if names else label
+    ax = _axes(ax)
+    line = ax.plot(s, d_mm, lw=1.5, label=label)[0]
+    ax.axhline(0.0, color="black", lw=1.0)
+    if blocked.any():
+        ax.fill_between(s, d_mm, 0.0, where=blocked, color="tab:red", alpha=0.3, interpolate=True)
+    ax.set_xlabel("s (path parameter: segment i spans [i, i+1])")
+    ax.set_ylabel("sight-line clearance [mm]")
+    ax.grid(True, lw=0.3, alpha=0.6)
+    ax.legend(loc="best", fontsize="small")
+    if title:
+        ax.set_title(title)
+    line.set_gid("sight-clearance")
     return ax
 
 

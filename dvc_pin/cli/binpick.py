@@ -20,6 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
+from dvc_pin.cli._occlusion import occlusion_case, sight_exclusions
 from dvc_pin.cli._output import json_text, output_file, output_folder
 from dvc_pin.errors import BadParameterError, RoadmapFileError
 
@@ -31,7 +32,9 @@ def register(subparsers) -> None:
         help="plan a collision-free, target-in-view path to a pick in the bin (paper §V-B)",
         description=__doc__.split("\n\n")[1],
     )
-    parser.add_argument("--scene", default="bin_picking", help="scene name or YAML file")
+    parser.add_argument("--scene", default=None,
+                        help="scene name or YAML file (default: bin_picking, with --occlusion "
+                             "bin_picking_divider)")
     parser.add_argument("--vertices", type=int, default=1000, help="roadmap vertices (paper: 1000)")
     parser.add_argument(
         "--neighbours", type=int, default=100, help="nearest neighbours per vertex (paper: 100)"
@@ -76,7 +79,7 @@ def register(subparsers) -> None:
     parser.add_argument(
         "--sight-exclude", action="append", default=None, metavar="LINK",
         help="with --occlusion, a robot link that is not an occluder (repeat; default: the "
-             "camera's own link)",
+             "camera's own body and its touch_links, link_4 and link_6 for the IRB6600)",
     )
     parser.add_argument("--view", action="store_true",
                         help="show the cell and the path in meshcat (a browser page), wait for Enter")
@@ -123,7 +126,7 @@ def run(args: argparse.Namespace) -> int:
         output_file(args.html, "--html")
     if args.roadmap is not None:
         output_file(args.roadmap, "--roadmap")
-    scene = load_scene(args.scene)
+    scene = load_scene(args.scene or ("bin_picking_divider" if args.occlusion else "bin_picking"))
     robot = scene.robot
     if args.start not in scene.configurations:
         raise BadParameterError(
@@ -139,7 +142,8 @@ def run(args: argparse.Namespace) -> int:
     camera = PinholeCamera.paper()
     visibility = VisibilityChecker(robot, camera, frame=scene.camera_frame,
                                    scene=scene if args.occlusion else None, occlusion=args.occlusion,
-                                   sight_excluded_links=args.sight_exclude)
+                                   sight_excluded_links=args.sight_exclude or (
+                                       sight_exclusions(scene) if args.occlusion else None))
     collision = CollisionChecker(robot, scene)
 
     t = time.perf_counter()
@@ -235,8 +239,12 @@ def run(args: argparse.Namespace) -> int:
                     "build_time_s": roadmap.stats.time_total_s},
         "edges": [],
     }
+    case = None
+    if visibility.sight is not None:
+        plain = VisibilityChecker(robot, camera, frame=scene.camera_frame)
+        case = occlusion_case(scene, roadmap, target, plain, visibility, collision, args.out)
     if getattr(args, "view", False) or getattr(args, "html", None):
-        _meshcat(args, scene, camera, roadmap, result, q_start, target)
+        _meshcat(args, scene, camera, roadmap, result, q_start, target, case, visibility)
     if not result.success:
         path_json.write_text(json_text(payload))
         print(f"\nno path: {result.reason}")
@@ -301,8 +309,13 @@ def _figure(points: np.ndarray, waypoints_px, camera, result, path: Path) -> Non
     fig.savefig(path, dpi=120)
 
 
-def _meshcat(args: argparse.Namespace, scene, camera, roadmap, result, q_start, target) -> None:
-    """``--view`` / ``--html``: the cell, the roadmap's tool positions and the path, animated."""
+def _meshcat(args: argparse.Namespace, scene, camera, roadmap, result, q_start, target, case=None,
+             sight=None) -> None:
+    """``--view`` / ``--html``: the cell, the roadmap's tool positions and the path, animated.
+
+    With the line-of-sight case, the straight move the frustum-only check certifies, then
+    the occlusion-aware plan back: the sight line red where it is blocked, the occluder marked.
+    """
     from dvc_pin.cli._present import present
     from dvc_pin.viz import Viewer
 
@@ -312,7 +325,13 @@ def _meshcat(args: argparse.Namespace, scene, camera, roadmap, result, q_start, 
         viewer.show_target(target)
         viewer.show_frustum()
         viewer.show_roadmap(roadmap, visible=args.show_roadmap)
-        if result.success:
+        paths = case["paths"] if case else {}
+        if "aware" in paths:  # the straight move there, the aware plan back
+            path = np.vstack([paths["plain"], paths["aware"][::-1][1:]])
+            viewer.show(path[0])
+            viewer.animate_path(path, sight=sight)
+            viewer.show_path_trace(path)
+        elif result.success:
             viewer.animate_path(result.waypoints, visibility=result.edge_visibility)
             viewer.show_path_trace(result.waypoints)
         viewer.frame_all()

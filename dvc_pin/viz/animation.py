@@ -114,12 +114,13 @@ def path_animation(
     camera_frame: str,
     target: np.ndarray | None,
     fps: int,
+    blocked: np.ndarray | None = None,
 ) -> Any:
     """A meshcat ``Animation`` with one frame per configuration of ``qs``.
 
     Each frame places the shown geometry of the robot, the ``camera`` node at
     ``T_world_camera`` and, with a target, the sight line from the camera to it: green,
-    or red on a segment that ``failed``.
+    or red on a segment that ``failed`` (with ``blocked``: on a frame where it is blocked).
 
     Args:
         vis: the ``meshcat.Visualizer``.
@@ -130,6 +131,9 @@ def path_animation(
         camera_frame: the frame carrying the camera.
         target: the target (world frame) [m], or None (no sight line).
         fps: frames per second.
+        blocked: ``(K,)`` per frame, whether the line of sight is blocked there
+            (:func:`dvc_pin.viz.sight.sight_blocked`): the sight line is red on those
+            frames too, not only on a failed segment.
     """
     meshcat_modules()
     from meshcat.animation import Animation
@@ -144,7 +148,7 @@ def path_animation(
             if target is not None:
                 T, length = pose_x_towards(T_world_camera.translation, target)
                 frame["sight"].set_transform(T)
-                bad = bool(failed[segment[k]])
+                bad = bool(blocked[k]) if blocked is not None else bool(failed[segment[k]])
                 for name, on in (("ok", not bad), ("fail", bad)):
                     frame["sight"][name].set_property("scale", "vector3", [length, 1.0, 1.0])
                     frame["sight"][name].set_property("visible", "boolean", on)

@@ -21,6 +21,8 @@ __all__ = [
     "FRUSTUM_OPACITY",
     "MESH_COLOR",
     "OBSTACLE_COLOR",
+    "OCCLUDER_COLOR",
+    "OCCLUDER_OPACITY",
     "PIN_DEFAULT_MESH_COLOR",
     "ROADMAP_COLOR",
     "ROADMAP_OPACITY",
@@ -36,6 +38,8 @@ FRUSTUM_OPACITY = 0.35
 TARGET_COLOR = (0.85, 0.05, 0.85)  # magenta
 SIGHT_OK_COLOR = (0.05, 0.75, 0.15)  # green
 SIGHT_FAIL_COLOR = (0.95, 0.05, 0.05)  # red
+OCCLUDER_COLOR = (0.95, 0.1, 0.1)  # an obstacle hiding the target, drawn over it
+OCCLUDER_OPACITY = 0.6
 ROADMAP_COLOR = (0.35, 0.25, 0.6)  # violet
 ROADMAP_POINT_SIZE = 0.018  # [m], small beside the 4 cm target
 ROADMAP_OPACITY = 0.5  # the bin and the target show through the points

@@ -25,11 +25,12 @@ from dvc_pin.viz._meshcat import meshcat_modules
 from dvc_pin.viz.geometry import frustum_corners, frustum_depth, viewpoint
 from dvc_pin.viz.roadmap import draw_path_trace, draw_roadmap
 from dvc_pin.viz.robot import GEOMETRIES, RobotDrawing
+from dvc_pin.viz.sight import mark_occluders, sight_blocked
 from dvc_pin.viz.style import ROADMAP_OPACITY, ROADMAP_POINT_SIZE
 
 __all__ = ["GROUPS", "Viewer"]
 
-GROUPS = ("robot", "scene", "camera", "target", "sight", "roadmap", "path", "floor")
+GROUPS = ("robot", "scene", "camera", "target", "sight", "occluders", "roadmap", "path", "floor")
 
 
 class Viewer:
@@ -253,6 +254,7 @@ class Viewer:
         seconds_per_segment: float = 2.0,
         play: bool = True,
         repetitions: int = 1,
+        sight: Any = None,
     ) -> int:
         """Animate the robot along joint-space straight segments through ``waypoints``.
 
@@ -272,6 +274,9 @@ class Viewer:
             seconds_per_segment: how long each segment lasts [s].
             play: start playing at once.
             repetitions: how many times the clip plays.
+            sight: an occlusion-aware ``VisibilityChecker``: the sight line is red on
+                the frames where it is blocked, and the obstacles blocking it are marked
+                red (:mod:`~dvc_pin.viz.sight`, ``occluders/<name>``).
 
         Returns:
             The number of frames.
@@ -282,10 +287,15 @@ class Viewer:
             self.show_target(target)
         failed = animation.segment_failed(visibility, len(waypoints) - 1)
         qs, segment = animation.interpolate(waypoints, per_segment)
-        clip = animation.path_animation(self._vis, self._robot, qs, segment, failed,
+        blocked = None
+        if sight is not None and self.target is not None:
+            blocked, names = sight_blocked(sight, qs, self.target)
+            mark_occluders(self._vis["occluders"], getattr(self.scene, "obstacles", ()), names,
+                           floor_half_size=self._floor_half_size, load_primitive=self._robot.load_primitive)
+        clip = animation.path_animation(self._vis, self._robot, qs, segment, failed, blocked=blocked,
                                         camera_frame=self.camera_frame, target=self.target, fps=fps)
         # the still scene is the first frame (what a page shows before play)
-        self._sight_failed = bool(failed[0])
+        self._sight_failed = bool(failed[0] if blocked is None else blocked[0])
         self._path_configurations = qs[:: max(1, len(qs) // 40)]
         self.show(waypoints[0])
         self._vis.set_animation(clip, play=play, repetitions=int(repetitions))
