@@ -18,6 +18,7 @@ from dvc_pin.plots import (  # noqa: E402
     plot_bisection_tree,
     plot_clearance,
     plot_image_trajectory,
+    plot_sight_clearance,
 )
 from dvc_pin.visibility import VisibilityChecker  # noqa: E402
 
@@ -89,3 +90,22 @@ def test_importing_dvc_pin_does_not_import_pyplot():
     code = "import sys, dvc_pin, dvc_pin.plots; print('matplotlib.pyplot' in sys.modules)"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "False"
+
+
+def test_sight_clearance_draws_millimetres_and_names_the_occluder():
+    s = np.linspace(0.0, 1.0, 11)
+    d = np.where(np.abs(s - 0.5) < 0.15, -0.05, 0.05)  # [m] blocked in the middle
+    names = ["divider" if x <= 0 else None for x in d]
+    ax = Figure().add_subplot()
+    assert plot_sight_clearance(s, d, ax, occluders=names, label="straight", title="t") is ax
+    (line,) = [ln for ln in ax.get_lines() if ln.get_gid() == "sight-clearance"]
+    np.testing.assert_allclose(line.get_ydata(), 1e3 * d)
+    np.testing.assert_allclose(line.get_xdata(), s)
+    assert line.get_label() == "straight (blocked by divider)"
+    assert len(ax.collections) == 1  # the blocked stretch shaded
+    clear = Figure().add_subplot()
+    plot_sight_clearance(s, np.full(11, 0.02), clear, label="aware")
+    assert [ln.get_label() for ln in clear.get_lines() if ln.get_gid()] == ["aware"]
+    assert not clear.collections
+    with pytest.raises(BadParameterError):
+        plot_sight_clearance(s, d[:5])

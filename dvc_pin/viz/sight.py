@@ -43,7 +43,8 @@ def sight_profile(
                                 f"{len(waypoints)} and {samples_per_segment}")
     t = np.linspace(0.0, 1.0, int(samples_per_segment))
     s = np.concatenate([i + t for i in range(len(waypoints) - 1)])
-    qs = np.concatenate([a + t[:, None] * (b - a) for a, b in zip(waypoints[:-1], waypoints[1:], strict=True)])
+    pairs = zip(waypoints[:-1], waypoints[1:], strict=True)
+    qs = np.concatenate([a + t[:, None] * (b - a) for a, b in pairs])
     d, names = _clearances(checker, qs, target)
     return s, d, names
 
