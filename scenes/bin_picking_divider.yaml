@@ -52,8 +52,7 @@ configurations:
   # the pick command solved by IK: the tool's tip pick.approach (2 cm) above the pick
   # point, tool0 12 cm above it, inside the bin
   pick: [0.05550, 0.90933, 0.25573, 0.00000, 0.40573, 0.05550]
-  # tool0 low in the bin, towards its near (-x, -y) corner (10 cm from the near wall)
-  corner: [-0.12062, 0.77492, 0.43541, 0.00000, 0.36047, -0.12062]
+  # (bin_picking's "corner" is left out: the forearm there meets the divider)
   # two views of the pick point past the divider's ends (camera 0.60 m from it, 53 deg up,
   # 26 deg to the robot's right; and 1.02 m, 39 deg up, 36 deg to its left): the target is
   # seen at both, and the straight move between them keeps it in the frustum all along,

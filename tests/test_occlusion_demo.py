@@ -119,3 +119,18 @@ def test_the_occlusion_aware_plan_avoids_it(cell):
     assert aware.check_path(plan.waypoints, P).visible
     assert all(r.collision_free for r in collision.check_path(plan.waypoints))
     assert blocked_steps(scene, aware, plan.waypoints, P) == {}
+
+
+def test_binpick_occlusion_shows_the_case(tmp_path, capsys):
+    from dvc_pin.cli import main
+
+    code = main(["binpick", "--occlusion", "--vertices", "40", "--neighbours", "8", "--workers", "1",
+                 "--no-progress", "--out", str(tmp_path)])
+    out = capsys.readouterr().out
+    assert code in (0, 1)
+    assert "scene bin_picking_divider" in out
+    assert "not occluders: the links camera, link_4, link_6, tool" in out
+    assert "straight move, plain: visible=True" in out
+    assert "straight move, aware: visible=False (occluded by divider, at s = " in out
+    assert "straight move: collision_free=True" in out and "occlusion-aware plan: " in out
+    assert (tmp_path / "sight_clearance.png").stat().st_size > 0
