@@ -8,7 +8,12 @@ scheme runs beside it). Prints the roadmap's statistics, the paper's scheme's Di
 calls (the paper: 16) and trajectories (the paper: 3), the query's summary, every edge
 checked with its certified verdicts, and timings; writes ``image_trajectory.png`` (Fig. 9: the
 target's image trajectory, ending at the image centre because the tool lies on the
-optical axis) and ``path.json`` into the output folder.
+optical axis) and ``path.json`` into the output folder. With ``--occlusion`` (default
+scene ``bin_picking_divider``) the line of sight is certified too, and the case
+``occluded_start`` → ``occluded_goal`` is shown: the straight move the frustum-only check
+certifies, the occlusion-aware verdict naming the occluder, the occlusion-aware plan, and
+``sight_clearance.png``; ``--html``/``--view`` animate the straight move and the plan back
+with the sight line red where it is blocked and the occluder marked.
 """
 
 from __future__ import annotations
