@@ -13,8 +13,11 @@ bin's near wall, or do not), prints
    occluded somewhere (ground truth: the same sight test at 2001 samples), and how many
    the 200-sample check calls visible although they are not.
 
-The arm's ``link_4`` (its convex hull, the wrist fork, encloses the flange where the
-camera sits) and ``link_6`` (the camera's own link) are not occluders here.
+Not occluders: the camera's own body (``link_6``, the camera's housing and the tool on
+it) and its touch link ``link_4`` (its convex hull, the wrist fork, encloses the flange
+where the camera sits): :func:`dvc_pin.cli._occlusion.sight_exclusions`, the cell's
+default. (Naming only ``link_4`` and ``link_6`` leaves the housing in front of the lens
+an occluder, and every view hidden.)
 """
 
 from __future__ import annotations
@@ -27,9 +30,9 @@ import numpy as np
 import pinocchio as pin
 
 from dvc_pin import PinholeCamera, VisibilityChecker, load_scene, solve_ik
+from dvc_pin.cli._occlusion import sight_exclusions
 from dvc_pin.errors import IKError
 
-EXCLUDED = ("link_4", "link_6")
 
 
 def look_at(scene, position, rng):
@@ -89,7 +92,7 @@ def main(argv=None):
     P = scene.targets["pick"]
     plain = VisibilityChecker(scene.robot, camera, frame=scene.camera_frame)
     aware = VisibilityChecker(scene.robot, camera, frame=scene.camera_frame, scene=scene,
-                              occlusion=True, sight_excluded_links=EXCLUDED)
+                              occlusion=True, sight_excluded_links=sight_exclusions(scene))
     rows = []
     for q_a, q_b in segments(scene, args.segments, args.seed):
         t0 = time.perf_counter()
