@@ -25,7 +25,6 @@ from pathlib import Path
 
 import numpy as np
 
-from dvc_pin.cli._occlusion import occlusion_case, sight_exclusions
 from dvc_pin.cli._output import json_text, output_file, output_folder
 from dvc_pin.errors import BadParameterError, RoadmapFileError
 
@@ -116,6 +115,7 @@ def _fmt_q(q: np.ndarray) -> str:
 def run(args: argparse.Namespace) -> int:
     """Build or load the roadmap, plan, print, and write the figure and the path."""
     from dvc_pin.camera import PinholeCamera
+    from dvc_pin.cli._occlusion import occlusion_case, sight_exclusions
     from dvc_pin.collision import CollisionChecker
     from dvc_pin.planning import Query, Roadmap, SerialExecutor
     from dvc_pin.scene import load_scene
