@@ -194,7 +194,8 @@ def test_exact_check_sees_the_file_s_surface_not_coal_s_wrong_triangles(tmp_path
     near_lost = _scene(("on_lost", on_lost, d_lost / 2))
     free = CollisionChecker(robot, near_wrong, convex_hulls=False)
     assert not free.in_collision(q)
-    assert free.clearance(q)[0] == pytest.approx(d_wrong / 2, abs=1e-6)
+    # a certified lower bound of the file's distance (the cascade may stop before the exact one)
+    assert 0.0 < free.clearance(q)[0] <= d_wrong / 2 + 1e-6
     assert CollisionChecker(robot, near_lost, convex_hulls=False).in_collision(q)
 
     # the same checks on coal's own triangles give the opposite verdicts

@@ -46,7 +46,8 @@ FLAT_LINK = """
     mesh.beginModel(2, 4); mesh.addVertices(v); mesh.addTriangles(np.array([[0, 1, 2], [1, 3, 2]]))
     mesh.endModel()
     robot.collision_model.addGeometryObject(pin.GeometryObject("plate", 6, 0, pin.SE3.Identity(), mesh))
-    CollisionChecker(robot)
+    CollisionChecker(robot)  # meshes (the default): a surface is fine, and nothing crashes
+    CollisionChecker(robot, geometry="hull")  # its hull: refused before qhull sees it
 """
 
 

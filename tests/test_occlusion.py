@@ -23,10 +23,10 @@ from dvc_pin.certifier import Outcome, certify
 from dvc_pin.errors import BadParameterError, BadTargetError, IKError, UnknownFrameError
 from dvc_pin.scene import Obstacle, Scene
 from dvc_pin.visibility import VisibilityChecker
+from dvc_pin.visibility.occlusion import scene_exclusions
 
 STEPS = 5000
 WIDE = PinholeCamera(focal_length_mm=1.5, pixels_per_mm=(100.0, 100.0))  # ±73° across
-BIN_EXCLUDED = ("link_4", "link_6")  # link_4's convex hull (the wrist fork) encloses the flange
 
 
 # ------------------------------------------------------------------ the oracle
@@ -344,9 +344,10 @@ def test_bin_walls_hide_the_pick_point_from_low_views(bin_scene):
     rng = np.random.default_rng(5)
     P = bin_scene.targets["pick"]
     checker = VisibilityChecker(bin_scene.robot, WIDE, frame=bin_scene.camera_frame, scene=bin_scene,
-                                occlusion=True, sight_excluded_links=BIN_EXCLUDED)
+                                occlusion=True)  # default: camera body and touch links
     plain = VisibilityChecker(bin_scene.robot, WIDE, frame=bin_scene.camera_frame)
-    oracle = DenseRays(bin_scene.robot, bin_scene.camera_frame, bin_scene.obstacles, BIN_EXCLUDED)
+    oracle = DenseRays(bin_scene.robot, bin_scene.camera_frame, bin_scene.obstacles,
+                       scene_exclusions(bin_scene.robot, bin_scene.camera_frame, bin_scene))
     counts = {"plain visible": 0, "plain visible, occluded": 0, "certified": 0}
     cases = 0
     while cases < 10:
@@ -507,7 +508,7 @@ def test_a_checker_with_occlusion_pickles(bin_scene):
 
     q = bin_scene.configurations
     checker = VisibilityChecker(bin_scene.robot, WIDE, frame=bin_scene.camera_frame, scene=bin_scene,
-                                occlusion=True, sight_excluded_links=BIN_EXCLUDED)
+                                occlusion=True)  # default: camera body and touch links
     copy = pickle.loads(pickle.dumps(checker))
     r1 = checker.check(q["approach"], q["pick"], bin_scene.targets["pick"])
     r2 = copy.check(q["approach"], q["pick"], bin_scene.targets["pick"])
@@ -565,7 +566,7 @@ def test_threads_share_an_occlusion_checker(bin_scene):
 
     q = bin_scene.configurations
     checker = VisibilityChecker(bin_scene.robot, WIDE, frame=bin_scene.camera_frame, scene=bin_scene,
-                                occlusion=True, sight_excluded_links=BIN_EXCLUDED)
+                                occlusion=True)  # default: camera body and touch links
     P = bin_scene.targets["pick"]
     pairs = [(a, b) for a in ("start", "approach", "pick", "corner") for b in ("approach", "pick", "corner")
              if a != b]

@@ -86,7 +86,12 @@ def test_every_executor_gives_the_serial_edges_on_a_cell_edited_in_code(cell, ki
     scene, checker, serial = cell
     built = _build_on(kind, scene, checker)
     np.testing.assert_array_equal(built.vertices, serial.vertices)
-    assert _edges(built) == _edges(serial)
+    got, want = _edges(built), _edges(serial)
+    # the same edges with the same verdicts and counts; the certified clearance bounds
+    # agree to 1e-9 m (a process that rebuilt the model from its pickle, spawn or dask,
+    # can differ in coal's last digits: seen 3e-12 m on the cascade's mesh bound)
+    assert [e[:6] for e in got] == [e[:6] for e in want]
+    np.testing.assert_allclose([e[6] for e in got], [e[6] for e in want], rtol=0, atol=1e-9)
     assert built.checksum == serial.checksum
     for u, v, *_ in _edges(built)[:5]:  # and the caller's own checker agrees
         assert checker.check(built.vertices[u], built.vertices[v]).collision_free

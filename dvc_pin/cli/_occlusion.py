@@ -17,7 +17,7 @@ from typing import Any
 
 import numpy as np
 
-from dvc_pin.visibility.occlusion import default_excluded_links
+from dvc_pin.visibility.occlusion import scene_exclusions
 
 __all__ = ["CASE", "occlusion_case", "sight_exclusions"]
 
@@ -25,17 +25,8 @@ CASE = ("occluded_start", "occluded_goal")
 
 
 def sight_exclusions(scene: Any) -> tuple[str, ...]:
-    """The cell's links that are not occluders: the camera's own body and its touch links.
-
-    The camera's body (:func:`~dvc_pin.visibility.occlusion.default_excluded_links`:
-    every geometry on the camera frame's joint, the housing and the tool included) and
-    the links the camera's geometry may touch (``camera: touch_links:`` of the scene):
-    a link the camera's housing may overlap encloses the camera centre, so it would
-    hide everything (the IRB6600's ``link_4``, whose hull encloses the flange).
-    """
-    frame = scene.camera_frame
-    touch = sorted(next(iter(pair - {frame})) for pair in scene.allowed_contacts if frame in pair)
-    return tuple(dict.fromkeys((*default_excluded_links(scene.robot, frame), *touch)))
+    """The cell's links that are not occluders (:func:`~dvc_pin.visibility.occlusion.scene_exclusions`)."""
+    return scene_exclusions(scene.robot, scene.camera_frame, scene)
 
 
 def occlusion_case(scene: Any, roadmap: Any, target: np.ndarray, plain: Any, aware: Any,

@@ -72,7 +72,10 @@ from dvc_pin.errors import BadParameterError, UnknownFrameError
 from dvc_pin.kinematics.robot import Robot
 from dvc_pin.travel.body import MotionBounds, SupportPoints, support_points
 
-__all__ = ["SightModel", "SightSample", "check_sight_options", "default_excluded_links", "sight_model"]
+__all__ = [
+    "SightModel", "SightSample", "check_sight_options", "default_excluded_links", "scene_exclusions",
+    "sight_model",
+]
 
 
 def _link_of(model: pin.Model, geometry: pin.GeometryObject) -> str:
@@ -320,5 +323,23 @@ def sight_model(checker: Any) -> SightModel | None:
     """
     if not checker.occlusion or checker.scene is None:
         return None
+    excluded = checker.sight_excluded_links
+    if excluded is None:
+        excluded = scene_exclusions(checker.robot, checker.frame, checker.scene)
     return SightModel(checker.robot, checker.frame, checker.scene.obstacles, checker.sight_clearance,
-                      checker.sight_radius, checker.sight_excluded_links)
+                      checker.sight_radius, excluded)
+
+
+def scene_exclusions(robot: Robot, frame: str, scene: Any) -> tuple[str, ...]:
+    """The default non-occluders in a scene: the camera's own body and the links it may touch.
+
+    The camera's body (:func:`default_excluded_links`: every geometry on the camera
+    frame's joint, a scene's camera housing and tool included) and the links the
+    camera's geometry may touch (``camera: touch_links:`` of the scene, in
+    ``scene.allowed_contacts``): a link the housing may overlap encloses the camera
+    centre, so it would hide everything (the IRB6600's ``link_4``, whose hull encloses
+    the flange).
+    """
+    contacts = getattr(scene, "allowed_contacts", ())
+    touch = sorted(next(iter(pair - {frame})) for pair in contacts if frame in pair)
+    return tuple(dict.fromkeys((*default_excluded_links(robot, frame), *touch)))
