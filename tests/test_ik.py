@@ -93,3 +93,44 @@ def test_bad_input(irb6600):
         solve_ik(irb6600, "tool0", pose, np.zeros(6), position_tolerance=0.0)
     with pytest.raises(BadParameterError):
         solve_ik(irb6600, "tool0", pose, np.zeros(6), restarts=-1)
+
+
+@pytest.mark.parametrize("name", ["irb6600", "ur5"])
+def test_batched_jacobians_are_pinocchios(name, request):
+    from dvc_pin.kinematics import camera_chain
+
+    robot = request.getfixturevalue(name)
+    qs = np.random.default_rng(3).uniform(robot.lower, robot.upper, size=(12, robot.nq))
+    chain = camera_chain(robot, "tool0")
+    R, t, J = chain.poses_and_jacobians(qs)
+    frame_id = robot.frame_id("tool0")
+    for q, R_i, t_i, J_i in zip(qs, R, t, J, strict=True):
+        pin.computeJointJacobians(robot.model, robot.data, q)
+        pin.updateFramePlacements(robot.model, robot.data)
+        expected = pin.getFrameJacobian(robot.model, robot.data, frame_id, pin.LOCAL_WORLD_ALIGNED)
+        np.testing.assert_allclose(J_i, expected[:, chain.q_index], atol=1e-12)
+        np.testing.assert_allclose(t_i, robot.data.oMf[frame_id].translation, atol=1e-12)
+        np.testing.assert_allclose(R_i, robot.data.oMf[frame_id].rotation, atol=1e-12)
+
+
+@pytest.mark.parametrize("name", ["irb6600", "ur5"])
+def test_batched_ik_converges_within_tolerance_and_limits(name, request):
+    from dvc_pin.kinematics.ik import solve_ik_batch
+
+    robot = request.getfixturevalue(name)
+    rng = np.random.default_rng(11)
+    q_true = rng.uniform(robot.lower, robot.upper, size=(30, robot.nq))
+    poses = [robot.fk(q, "tool0") for q in q_true]
+    R = np.array([p.rotation for p in poses])
+    t = np.array([p.translation for p in poses])
+    q_init = q_true + rng.normal(0.0, 0.3, size=q_true.shape)
+    q, ok = solve_ik_batch(robot, "tool0", R, t, q_init, position_tolerance=1e-5,
+                           rotation_tolerance=1e-4, max_iterations=60)
+    assert ok.mean() >= 0.8
+    assert np.all(q >= robot.lower) and np.all(q <= robot.upper)
+    for i in np.flatnonzero(ok):
+        position, rotation = _pose_error(robot, q[i], "tool0", poses[i])
+        assert position <= 1e-5 + 1e-12 and rotation <= 1e-4 + 1e-12
+    unreachable = t + np.array([100.0, 0.0, 0.0])  # far out of reach: never reported converged
+    _, ok_far = solve_ik_batch(robot, "tool0", R, unreachable, q_init, max_iterations=20)
+    assert not ok_far.any()

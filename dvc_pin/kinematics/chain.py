@@ -99,6 +99,44 @@ class CameraChain:
         R = R @ self.tip_rotation
         return R, t
 
+    def poses_and_jacobians(self, qs: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """:meth:`poses` and the frame's geometric Jacobians, ``(N, 6, m)``, world-aligned.
+
+        Column ``k`` is the twist of the frame (linear velocity of its origin, then angular
+        velocity, both in world axes) per unit rate of supporting joint ``k`` (the
+        configuration index ``q_index[k]``): ``(z_k × (t − o_k), z_k)`` for a revolute joint
+        with world axis ``z_k`` through ``o_k``, ``(z_k, 0)`` for a prismatic one: Pinocchio's
+        ``LOCAL_WORLD_ALIGNED`` frame Jacobian restricted to these columns (tested).
+        """
+        qs = np.asarray(qs, dtype=float)
+        n = qs.shape[0]
+        R = np.broadcast_to(np.eye(3), (n, 3, 3)).copy()
+        t = np.zeros((n, 3))
+        axes = np.empty((self.m, n, 3))
+        origins = np.empty((self.m, n, 3))
+        for k, link in enumerate(self.links):
+            t = t + R @ link.translation
+            R = R @ link.rotation
+            axes[k] = R @ link.axis
+            origins[k] = t
+            qk = qs[:, link.q_index]
+            if link.revolute:
+                rot = (np.eye(3) + np.sin(qk)[:, None, None] * link.K
+                       + (1.0 - np.cos(qk))[:, None, None] * link.K2)
+                R = R @ rot
+            else:
+                t = t + axes[k] * qk[:, None]
+        t = t + R @ self.tip_translation
+        R = R @ self.tip_rotation
+        J = np.zeros((n, 6, self.m))
+        for k, link in enumerate(self.links):
+            if link.revolute:
+                J[:, :3, k] = np.cross(axes[k], t - origins[k])
+                J[:, 3:, k] = axes[k]
+            else:
+                J[:, :3, k] = axes[k]
+        return R, t, J
+
 
 def camera_chain(robot: Robot, frame: str) -> CameraChain:
     """The :class:`CameraChain` of ``frame`` on ``robot`` (raises ``UnknownFrameError``)."""

@@ -35,7 +35,7 @@ from dvc_pin.errors import BadParameterError, IKError
 from dvc_pin.kinematics.robot import Robot
 from dvc_pin.shapes import check_placement
 
-__all__ = ["MAX_POSE_DISTANCE", "IKResult", "solve_ik"]
+__all__ = ["MAX_POSE_DISTANCE", "IKResult", "solve_ik", "solve_ik_batch"]
 
 MAX_POSE_DISTANCE = 100.0  # [m] farther poses are refused as a likely unit mistake
 
@@ -181,3 +181,89 @@ def solve_ik(
         rotation_error=best[1],
         attempts=attempts,
     )
+
+
+def _log3_batch(R: np.ndarray) -> np.ndarray:
+    """``(N, 3)`` rotation vectors ``log(R)`` of ``(N, 3, 3)`` rotations (Pinocchio's ``log3`` per row).
+
+    ``θ = arccos((tr R − 1) / 2)`` and ``ω = θ / (2 sin θ) · vee(R − Rᵀ)``; the factor is
+    ``1/2 + θ²/12`` for small ``θ``, and rows within 1e-3 rad of a half turn (where
+    ``vee`` vanishes) go through ``pin.log3``.
+    """
+    cos = np.clip((np.trace(R, axis1=1, axis2=2) - 1.0) / 2.0, -1.0, 1.0)
+    theta = np.arccos(cos)
+    vee = np.stack([R[:, 2, 1] - R[:, 1, 2], R[:, 0, 2] - R[:, 2, 0], R[:, 1, 0] - R[:, 0, 1]], axis=1)
+    small = theta < 1e-4
+    factor = np.where(small, 0.5 + theta**2 / 12.0, theta / (2.0 * np.sin(np.where(small, 1.0, theta))))
+    omega = factor[:, None] * vee
+    for i in np.flatnonzero(theta > np.pi - 1e-3):
+        omega[i] = pin.log3(R[i])
+    return omega
+
+
+def solve_ik_batch(
+    robot: Robot,
+    frame: str,
+    rotations: np.ndarray,
+    translations: np.ndarray,
+    q_inits: np.ndarray,
+    *,
+    position_tolerance: float = 1e-6,
+    rotation_tolerance: float = 1e-6,
+    max_iterations: int = 200,
+    damping: float = 1e-10,
+    max_step: float = 0.5,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Many IK problems at once: ``frame`` at ``(rotations[i], translations[i])`` from ``q_inits[i]``.
+
+    The same damped least squares as :func:`solve_ik`, vectorised over the rows with the
+    frame's batched FK and geometric Jacobians
+    (:meth:`~dvc_pin.kinematics.CameraChain.poses_and_jacobians`), on the world-frame
+    error ``e = (t* − t, R log3(Rᵀ R*))``: the step ``Δq = Jᵀ (J Jᵀ + λ I)⁻¹ e`` with
+    ``λ = λ₀ + |e|²``, its norm capped at ``max_step``, projected on the joint box. (The
+    rotation part uses the angular-velocity Jacobian for the derivative of ``log3``, exact
+    at the solution, so convergence is linear rather than quadratic far from it; enough
+    for the loose tolerances of sampling.) A row stops when both residuals are within
+    tolerance (converged), when its step stalls against a limit, or after
+    ``max_iterations``. Joints that do not move ``frame`` keep their initial values.
+    Nothing is checked here beyond shapes: the caller passes rotations and in-limit starts.
+
+    Returns:
+        ``(q (N, nq), converged (N,) bool)``; rows not converged hold where they stopped.
+    """
+    from dvc_pin.kinematics.chain import camera_chain
+
+    chain = camera_chain(robot, frame)
+    idx = chain.q_index
+    R_goal = np.asarray(rotations, dtype=float).reshape(-1, 3, 3)
+    t_goal = np.asarray(translations, dtype=float).reshape(-1, 3)
+    q = np.clip(np.array(q_inits, dtype=float).reshape(len(t_goal), robot.nq), robot.lower, robot.upper)
+    lower, upper = robot.lower[idx], robot.upper[idx]
+    converged = np.zeros(len(q), dtype=bool)
+    active = np.arange(len(q))
+    for it in range(int(max_iterations) + 1):
+        if len(active) == 0:
+            break
+        R, t, J = chain.poses_and_jacobians(q[active])
+        e_p = t_goal[active] - t
+        e_r = np.einsum("nij,nj->ni", R, _log3_batch(np.transpose(R, (0, 2, 1)) @ R_goal[active]))
+        done = ((np.linalg.norm(e_p, axis=1) <= position_tolerance)
+                & (np.linalg.norm(e_r, axis=1) <= rotation_tolerance))
+        converged[active[done]] = True
+        if it == max_iterations:
+            break
+        keep = ~done
+        active, J = active[keep], J[keep]
+        e = np.concatenate([e_p[keep], e_r[keep]], axis=1)
+        lam = damping + np.einsum("ni,ni->n", e, e)
+        A = J @ np.transpose(J, (0, 2, 1)) + lam[:, None, None] * np.eye(6)
+        dq = np.einsum("nij,ni->nj", J, np.linalg.solve(A, e[:, :, None])[:, :, 0])
+        norm = np.linalg.norm(dq, axis=1)
+        dq *= np.minimum(1.0, max_step / np.maximum(norm, 1e-300))[:, None]
+        q_old = q[active][:, idx]
+        q_new = np.clip(q_old + dq, lower, upper)
+        moved = np.linalg.norm(q_new - q_old, axis=1) >= 1e-14
+        rows = active[moved]
+        q[np.ix_(rows, idx)] = q_new[moved]
+        active = rows
+    return q, converged

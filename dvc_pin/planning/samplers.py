@@ -69,12 +69,19 @@ def sample_joints(
 
     Without a scene or a sampling volume every draw is a candidate (the whole joint box).
     """
-    frame_id = robot.frame_id(tool_frame_of(scene))
+    from dvc_pin.kinematics.chain import camera_chain
+
+    frame = tool_frame_of(scene)
+    robot.frame_id(frame)  # UnknownFrameError
     q = rng.uniform(robot.lower, robot.upper, size=(n, robot.nq))
     volume = scene.sampling_volume if scene is not None else None
     if volume is None:
         return q, n  # no volume: the whole joint box
-    keep = np.array([volume.contains(_tool_position(robot, frame_id, qi)) for qi in q])
+    try:
+        _, tool = camera_chain(robot, frame).poses(q)  # batched FK
+    except BadParameterError:  # a frame fixed to the base: one place for every draw
+        tool = np.broadcast_to(_tool_position(robot, robot.frame_id(frame), q[0]), (n, 3))
+    keep = np.all((tool >= volume.lower) & (tool <= volume.upper), axis=1)
     return q[keep], n
 
 

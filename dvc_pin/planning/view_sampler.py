@@ -15,7 +15,7 @@ A vertex is made in four steps (:func:`sample_views`):
    the rotation ``R_0`` taking ``r̂`` to ``u`` (Rodrigues, the shortest rotation) followed
    by a roll ``φ ~ U(0, 2π)`` about ``u``; so ``R = Rot(u, φ) R_0``, ``c = P − ρ u``, and
    ``P = c + ρ R r̂`` lands on the chosen pixel;
-4. IK for the camera frame (:func:`~dvc_pin.kinematics.solve_ik`) to that pose, within
+4. IK for the camera frame (:func:`~dvc_pin.kinematics.ik.solve_ik_batch`, batched) to that pose, within
    the joint limits, started with probability :data:`RANDOM_INIT` from a uniform random
    configuration (new IK branches) and otherwise from an earlier view's solution (which
    converges three times as often as a random start on the bin cell: the arm is already
@@ -40,15 +40,13 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import pinocchio as pin
 
-from dvc_pin.errors import IKError
-
 if TYPE_CHECKING:
     from dvc_pin.camera import PinholeCamera
     from dvc_pin.kinematics.robot import Robot
     from dvc_pin.scene.loader import Scene
 
 __all__ = ["DEPTH_RANGE", "IMAGE_FRACTION", "MAX_JOINT_DRAWS", "MAX_TILT", "RANDOM_INIT", "VIEW_FRACTION",
-           "region_of_interest", "sample_view_mix", "sample_views", "view_pose"]
+           "region_of_interest", "sample_view_mix", "sample_views", "view_pose", "view_poses"]
 
 VIEW_FRACTION = 0.5  # of the candidates made by views, the rest uniform in joints
 MAX_JOINT_DRAWS = 100  # joint draws per draw asked, at most, to match the views
@@ -58,6 +56,7 @@ MAX_TILT = np.deg2rad(50.0)  # [rad] largest angle of the viewing direction from
 RANDOM_INIT = 0.1  # IK starts from a random configuration this often, else from an earlier view's
 IK_TOLERANCES = (1e-4, 1e-3)  # [m], [rad]: a view need not be exact, its vertex is what it is
 IK_ITERATIONS = 40
+FIRST_ROUND = 32  # view draws solved in the first round of batched IK
 
 
 def region_of_interest(scene: Scene | None) -> tuple[np.ndarray, np.ndarray]:
@@ -106,20 +105,51 @@ def _rotation_between(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 def view_pose(camera: PinholeCamera, point: np.ndarray, rng: np.random.Generator,
               depth_range: tuple[float, float]) -> pin.SE3:
     """A camera pose ``T_world_camera`` from which ``point`` lands at a random pixel (steps 2–3)."""
+    R, c = view_poses(camera, np.asarray(point, float)[None], rng, depth_range)
+    return pin.SE3(R[0], c[0])
+
+
+def _skew(v: np.ndarray) -> np.ndarray:
+    """``(N, 3, 3)`` cross-product matrices of the rows of ``v``."""
+    K = np.zeros((len(v), 3, 3))
+    K[:, 0, 1], K[:, 0, 2], K[:, 1, 2] = -v[:, 2], v[:, 1], -v[:, 0]
+    K[:, 1, 0], K[:, 2, 0], K[:, 2, 1] = v[:, 2], -v[:, 1], v[:, 0]
+    return K
+
+
+def view_poses(camera: PinholeCamera, points: np.ndarray, rng: np.random.Generator,
+               depth_range: tuple[float, float]) -> tuple[np.ndarray, np.ndarray]:
+    """Steps 2–3 for each row of ``points``: camera rotations ``(N, 3, 3)`` and origins ``(N, 3)``.
+
+    Vectorised: ``R_0 = I + K + K² / (1 + r̂·u)`` with ``K = [r̂ × u]×`` (Rodrigues for the
+    shortest rotation taking ``r̂`` to ``u``; :func:`_rotation_between` where ``r̂·u ≈ −1``),
+    the roll ``I + sin φ [u]× + (1 − cos φ) [u]×²``.
+    """
+    points = np.asarray(points, float).reshape(-1, 3)
+    n = len(points)
     x0, x1 = camera.x_range
     y0, y1 = camera.y_range
     ox, oy = camera.principal_point
+    fx, fy = camera.focal_px
     f = IMAGE_FRACTION
-    pixel = (ox + f * rng.uniform(x0 - ox, x1 - ox), oy + f * rng.uniform(y0 - oy, y1 - oy))
-    ray = camera.ray(*pixel)
-    ray /= np.linalg.norm(ray)
-    tilt = np.arccos(rng.uniform(np.cos(MAX_TILT), 1.0))  # uniform on the spherical cap
-    azimuth = rng.uniform(0.0, 2 * np.pi)
-    u = np.array([np.sin(tilt) * np.cos(azimuth), np.sin(tilt) * np.sin(azimuth), -np.cos(tilt)])
-    roll = pin.AngleAxis(float(rng.uniform(0.0, 2 * np.pi)), u).toRotationMatrix()
-    R = roll @ _rotation_between(ray, u)
-    rho = rng.uniform(*depth_range)
-    return pin.SE3(R, np.asarray(point, float) - rho * u)
+    px = f * rng.uniform(x0 - ox, x1 - ox, size=n)
+    py = f * rng.uniform(y0 - oy, y1 - oy, size=n)
+    ray = np.stack([-px / fx, -py / fy, np.ones(n)], axis=1)  # PinholeCamera.ray
+    ray /= np.linalg.norm(ray, axis=1, keepdims=True)
+    tilt = np.arccos(rng.uniform(np.cos(MAX_TILT), 1.0, size=n))  # uniform on the spherical cap
+    azimuth = rng.uniform(0.0, 2 * np.pi, size=n)
+    u = np.stack([np.sin(tilt) * np.cos(azimuth), np.sin(tilt) * np.sin(azimuth), -np.cos(tilt)], axis=1)
+    phi = rng.uniform(0.0, 2 * np.pi, size=n)
+    rho = rng.uniform(*depth_range, size=n)
+    c = np.einsum("ni,ni->n", ray, u)
+    K = _skew(np.cross(ray, u))
+    opposite = c < -1.0 + 1e-9
+    R0 = np.eye(3) + K + (K @ K) / np.where(opposite, 1.0, 1.0 + c)[:, None, None]
+    for i in np.flatnonzero(opposite):
+        R0[i] = _rotation_between(ray[i], u[i])
+    U = _skew(u)
+    roll = np.eye(3) + np.sin(phi)[:, None, None] * U + (1.0 - np.cos(phi))[:, None, None] * (U @ U)
+    return roll @ R0, points - rho[:, None] * u
 
 
 def sample_views(
@@ -128,6 +158,11 @@ def sample_views(
     region: tuple[Any, Any] | None = None, inits: np.ndarray | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """``n`` view draws: the configurations IK found and the point each one looks at.
+
+    The draws are made and solved in rounds of :data:`FIRST_ROUND`, then twice as many
+    each round (batched IK, :func:`~dvc_pin.kinematics.ik.solve_ik_batch`), so that a
+    round's starts can be earlier rounds' solutions (step 4); the order of the draws and
+    of the answers depends on ``rng`` only.
 
     Args:
         robot: the robot.
@@ -144,33 +179,32 @@ def sample_views(
         ``(qs (m, nq), points (m, 3))`` with ``m <= n`` (a pose IK cannot reach is dropped).
     """
     from dvc_pin.camera import PinholeCamera
-    from dvc_pin.kinematics.ik import solve_ik
+    from dvc_pin.kinematics.ik import solve_ik_batch
 
     camera = camera or PinholeCamera.paper()
     frame = frame or (scene.camera_frame if scene is not None else "tool0")
     lower, upper = (np.asarray(r, float) for r in (region or region_of_interest(scene)))
     depth = (camera.near or DEPTH_RANGE[0], camera.far or DEPTH_RANGE[1])
-    qs: list[np.ndarray] = []
-    points = []
-    for _ in range(int(n)):
-        point = rng.uniform(lower, upper)
-        pose = view_pose(camera, point, rng, depth)
+    robot.frame_id(frame)  # UnknownFrameError before any work
+    qs = np.empty((0, robot.nq))
+    points = np.empty((0, 3))
+    done, size = 0, FIRST_ROUND
+    while done < int(n):
+        m = min(size, int(n) - done)
+        point = rng.uniform(lower, upper, size=(m, 3))
+        R, c = view_poses(camera, point, rng, depth)
         if inits is not None:
-            q_init = np.clip(inits[int(rng.integers(len(inits)))], robot.lower, robot.upper)
-        elif not qs or rng.uniform() < RANDOM_INIT:
-            q_init = rng.uniform(robot.lower, robot.upper)
+            q_init = np.asarray(inits, float)[rng.integers(len(inits), size=m)]
         else:
-            q_init = qs[int(rng.integers(len(qs)))]
-        try:
-            result = solve_ik(robot, frame, pose, q_init, seed=None, position_tolerance=IK_TOLERANCES[0],
-                              rotation_tolerance=IK_TOLERANCES[1], max_iterations=IK_ITERATIONS)
-        except IKError:
-            continue
-        qs.append(result.q)
-        points.append(point)
-    if not qs:
-        return np.empty((0, robot.nq)), np.empty((0, 3))
-    return np.array(qs), np.array(points)
+            q_init = rng.uniform(robot.lower, robot.upper, size=(m, robot.nq))
+            if len(qs):
+                earlier = rng.uniform(size=m) >= RANDOM_INIT
+                q_init[earlier] = qs[rng.integers(len(qs), size=int(earlier.sum()))]
+        q, ok = solve_ik_batch(robot, frame, R, c, q_init, position_tolerance=IK_TOLERANCES[0],
+                               rotation_tolerance=IK_TOLERANCES[1], max_iterations=IK_ITERATIONS)
+        qs, points = np.vstack([qs, q[ok]]), np.vstack([points, point[ok]])
+        done, size = done + m, 2 * size
+    return qs, points
 
 
 def sample_view_mix(
