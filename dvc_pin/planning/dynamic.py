@@ -166,6 +166,7 @@ def commit_vertices(roadmap: Roadmap, query: Query) -> int:
         remap = {t: n0 + i for i, t in enumerate(order)}
         roadmap.vertices = np.vstack([roadmap.vertices, np.array([extra[t] for t in order])])
         roadmap.graph.add_nodes_from(remap.values())
+        roadmap.graph.graph.pop("_weighted_edges", None)
         seen: set[tuple[int, int]] = set()
         for u, nbrs in query._overlay.extra.items():
             for v, data in nbrs.items():

@@ -84,6 +84,24 @@ def graph_to_arrays(vertices: np.ndarray, graph: nx.Graph) -> dict[str, np.ndarr
     }
 
 
+def weighted_edges(graph: nx.Graph) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The graph's edges as arrays ``(u, v, weight)``, remembered in ``graph.graph``.
+
+    Recomputed when the node or edge count differs from the remembered one, and dropped
+    by the planner's own changes to the graph (:func:`settle_lazy_edges`,
+    :func:`~dvc_pin.planning.dynamic.commit_vertices`), so it is the graph's as it is.
+    """
+    counts = (graph.number_of_nodes(), graph.number_of_edges())
+    have = graph.graph.get("_weighted_edges")
+    if have is None or have[0] != counts:
+        n = counts[1]
+        uvw = np.fromiter(((u, v, d["weight"]) for u, v, d in graph.edges(data=True)),
+                          dtype=np.dtype((float, 3)), count=n).reshape(n, 3)
+        have = graph.graph["_weighted_edges"] = (
+            counts, (uvw[:, 0].astype(np.int64), uvw[:, 1].astype(np.int64), uvw[:, 2].copy()))
+    return have[1]
+
+
 def graph_from_arrays(arrays: dict[str, np.ndarray]) -> nx.Graph:
     """The graph :func:`graph_to_arrays` wrote: nodes ``0..N-1``, edges in file order."""
     graph = nx.Graph()
@@ -105,6 +123,7 @@ def settle_lazy_edges(graph: nx.Graph, verdicts: Mapping[tuple[int, int], Segmen
     Only edges of ``graph`` with ``certified`` False are touched (see
     :meth:`~dvc_pin.planning.Roadmap.commit_lazy_edges`, which holds the lock).
     """
+    graph.graph.pop("_weighted_edges", None)
     for (u, v), verdict in verdicts.items():
         if u < 0 or v < 0 or not graph.has_edge(u, v):
             continue

@@ -6,13 +6,15 @@ One query, as :func:`lazy_search` runs it:
    cached per target and camera) are the only ones the search may enter: an edge can be
    certified visible only if both its ends see the target (the necessary condition of
    :mod:`dvc_pin.planning.search`).
-2. *Search.* A* (:func:`~dvc_pin.planning.search.astar`, heuristic ``‖q − q_goal‖``) finds the
-   shortest path of the seeing subgraph that avoids the rejected edges.
+2. *Search.* A shortest path of the seeing subgraph that avoids the rejected edges:
+   compiled Dijkstra on the subgraph's arrays (:class:`~dvc_pin.planning.search.SubgraphArrays`,
+   A* with ``h = 0``, the reason it is written so in :mod:`~dvc_pin.planning.search`),
+   rebuilt only when dynamic sampling adds vertices; the results still count "A* calls".
 3. *Check lazily.* Its edges are checked in order, visibility first (a verdict cached for
    this target and camera is reused) then collision if not yet certified. The first
    failing edge is rejected and the search runs again (LazyPRM's scheme): each search
-   costs only the part of the seeing subgraph whose ``g + h`` stays below the path's
-   length, never a Dijkstra over the whole roadmap.
+   costs only the seeing subgraph, in compiled code, never a Dijkstra over the whole
+   roadmap.
 4. *Grow.* When the seeing subgraph holds no path, dynamic sampling
    (:mod:`~dvc_pin.planning.dynamic`) adds vertices that see the target between start and
    goal, and the search goes on.
@@ -25,7 +27,7 @@ joined to their ``k_connect`` nearest *seeing* vertices, and every seeing vertex
 restart's ``k_connect`` nearest vertices is among those; the roadmap edges are the same;
 so every path restart can return (all its vertices see the target) is a path of the
 graph searched here, with the same verdicts on its edges. The budgets ``max_time`` [s]
-and ``max_expansions`` (A* expansions over all searches) end a query that cannot
+and ``max_expansions`` (vertices settled over all searches) end a query that cannot
 succeed, with a ``reason`` naming the budget.
 """
 
@@ -40,7 +42,7 @@ import numpy as np
 
 from dvc_pin.errors import BadParameterError
 from dvc_pin.planning.results import EdgeVerdict, PlanResult
-from dvc_pin.planning.search import GOAL, astar, seeing_mask
+from dvc_pin.planning.search import GOAL, SubgraphArrays, seeing_mask
 
 if TYPE_CHECKING:
     from dvc_pin.planning.query import Query
@@ -56,7 +58,7 @@ class LazyOptions:
 
     Attributes:
         max_time: wall-time budget of the query [s] (None: none).
-        max_expansions: A* expansions over all the query's searches (None: none).
+        max_expansions: vertices settled over all the query's searches (None: none).
         dynamic: add seeing vertices when the seeing subgraph holds no path.
         dynamic_samples: vertices added per round of dynamic sampling.
         dynamic_rounds: rounds of dynamic sampling at most.
@@ -134,7 +136,6 @@ def lazy_search(query: Query, t0: float) -> PlanResult:
     V = roadmap.vertices[:n]
     t = time.perf_counter()
     mask = cache.mask(key, lambda start: seeing_mask(query.visibility_checker, V[start:], target), n)
-    h = np.linalg.norm(V - query.q_goal, axis=1)
     query.timings["prune"] = time.perf_counter() - t
     for name, q in (("start", query.q_start), ("goal", query.q_goal)):
         if not seeing_mask(query.visibility_checker, q[None], target)[0]:
@@ -149,15 +150,8 @@ def lazy_search(query: Query, t0: float) -> PlanResult:
     expansions = rounds = 0
     rng = np.random.default_rng(opts.seed)
 
-    def allowed(u: int) -> bool:
-        return u < 0 or (mask[u] if u < n else u in extra)
-
-    def heuristic(u: int) -> float:
-        if u == GOAL:
-            return 0.0
-        if 0 <= u < n:
-            return float(h[u])
-        return float(np.linalg.norm(query._q(u) - query.q_goal))
+    arrays: SubgraphArrays | None = None
+    arrays_extra = 0
 
     def finish(result: PlanResult, before: float = float("nan")) -> PlanResult:
         return dataclasses.replace(result, expansions=expansions, seeing_vertices=int(mask.sum()),
@@ -169,8 +163,12 @@ def lazy_search(query: Query, t0: float) -> PlanResult:
                                           f"after {query._calls} A* calls"))
         t = time.perf_counter()
         query._calls += 1
-        path, spent = astar(query._overlay.neighbours, START, heuristic, allowed, query.rejected,
-                            max_expansions - expansions)
+        if arrays is None or len(extra) != arrays_extra:  # dynamic sampling changed the graph
+            arrays_extra = len(extra)
+            arrays = _subgraph(query, mask)
+        path, spent = arrays.shortest_path(START, GOAL, query.rejected)
+        if spent > max_expansions - expansions:  # a search stopping at its budget finds nothing
+            path, spent = None, int(max_expansions - expansions)
         expansions += spent
         query.timings["dijkstra"] += time.perf_counter() - t
         if path is None:
@@ -218,6 +216,27 @@ def _connect(query: Query, seeing: np.ndarray) -> None:
             query._overlay.join(end, int(seeing[i]), {
                 "weight": float(d[i]), "certified": False, "evaluations": 0,
                 "distance_queries": 0, "clearance_lower_bound": float("nan")})
+
+
+def _subgraph(query: Query, mask: np.ndarray) -> SubgraphArrays:
+    """The seeing subgraph with the query's ends and added vertices, as arrays.
+
+    The roadmap's edges between seeing vertices (one array selection), then the edges of
+    the start, the goal and the vertices dynamic sampling added (the overlay's).
+    """
+    from dvc_pin.planning.graph import weighted_edges
+
+    u, v, w = weighted_edges(query.roadmap.graph)
+    n = len(mask)
+    base = (u < n) & (v < n)
+    base[base] = mask[u[base]] & mask[v[base]]
+    rows = [(a, b, data["weight"]) for a in (START, GOAL) for b, data in query._overlay.neighbours(a)]
+    rows += [(a, b, data["weight"]) for a, nbrs in query._overlay.extra.items() for b, data in nbrs.items()]
+    more = np.array(rows, dtype=float).reshape(-1, 3)
+    nodes = [START, GOAL, *np.flatnonzero(mask).tolist(), *query.extra_vertices]
+    return SubgraphArrays(nodes, np.concatenate([u[base], more[:, 0].astype(np.int64)]),
+                          np.concatenate([v[base], more[:, 1].astype(np.int64)]),
+                          np.concatenate([w[base], more[:, 2]]))
 
 
 def _length(query: Query, nodes: list[int]) -> float:

@@ -26,6 +26,14 @@ Every edge's weight is the Euclidean joint-space length of its segment, ``‖q_u
 so by the triangle inequality ``h(u) <= w(u, v) + h(v)``: ``h`` is consistent (hence
 admissible), and A* with a closed set returns a shortest path of the subgraph, the path
 Dijkstra would find, while expanding only the vertices whose ``g + h`` is below its length.
+
+:class:`SubgraphArrays` is the same search's fast form, the one a query runs: the seeing
+subgraph (with the query's start, goal and added vertices) copied once into arrays,
+each undirected edge once, and each search a compiled Dijkstra
+(``scipy.sparse.csgraph.dijkstra``) on the edges not rejected. Dijkstra is A* with
+``h = 0``; both return a shortest path of the same graph (ties aside), so the choice
+changes the speed, not what can be found; in C, settling every vertex of a subgraph of
+a few hundred vertices costs less than a Python A* expanding a few of them.
 """
 
 from __future__ import annotations
@@ -38,8 +46,10 @@ from collections.abc import Callable, Iterable, Mapping
 from typing import Any
 
 import numpy as np
+from scipy.sparse import csr_matrix
+from scipy.sparse.csgraph import dijkstra
 
-__all__ = ["SLACK", "VerdictCache", "astar", "checker_fingerprint", "seeing_mask"]
+__all__ = ["SLACK", "SubgraphArrays", "VerdictCache", "astar", "checker_fingerprint", "seeing_mask"]
 
 SLACK = 1e-9  # [m] a vertex is kept when its clearance exceeds tolerance - SLACK
 GOAL = -2
@@ -199,3 +209,66 @@ def astar(
                 pred[u] = v
                 heapq.heappush(fringe, (g_u + heuristic(u), next(counter), u))
     return None, expansions
+
+
+class SubgraphArrays:
+    """A subgraph as arrays for scipy's Dijkstra: ``nodes`` and each undirected edge once.
+
+    Args:
+        nodes: the vertex ids the search may enter (e.g. ``START``, ``GOAL``, the seeing
+            vertices and the query's added ones), distinct.
+        u, v, weights: the candidate edges; those with an end outside ``nodes`` are left
+            out, and of an edge given twice the lighter copy is kept.
+    """
+
+    def __init__(self, nodes: Iterable[int], u: np.ndarray, v: np.ndarray, weights: np.ndarray):
+        self.nodes = np.array(list(nodes), dtype=np.int64)
+        self.index = {int(x): i for i, x in enumerate(self.nodes)}
+        lo = int(self.nodes.min()) if len(self.nodes) else 0
+        span = (int(self.nodes.max()) - lo + 1) if len(self.nodes) else 0
+        local = np.full(span, -1, dtype=np.int64)
+        local[self.nodes - lo] = np.arange(len(self.nodes))
+        u, v = np.asarray(u, np.int64), np.asarray(v, np.int64)
+        weights = np.asarray(weights, float)
+        inside = (u >= lo) & (u < lo + span) & (v >= lo) & (v < lo + span)
+        i, j, w = local[u[inside] - lo], local[v[inside] - lo], weights[inside]
+        keep = (i >= 0) & (j >= 0) & (i != j)
+        i, j, w = np.minimum(i[keep], j[keep]), np.maximum(i[keep], j[keep]), w[keep]
+        order = np.lexsort((w, j, i))  # per pair, the lightest first
+        i, j, w = i[order], j[order], w[order]
+        first = np.ones(len(i), dtype=bool)
+        first[1:] = (i[1:] != i[:-1]) | (j[1:] != j[:-1])
+        self._rows, self._cols = i[first], j[first]
+        # a zero weight would be dropped as "no edge"; the smallest positive float keeps it
+        self._weights = np.maximum(w[first], np.finfo(float).tiny)
+        a, b = self.nodes[self._rows], self.nodes[self._cols]
+        lo_id, hi_id = np.minimum(a, b).tolist(), np.maximum(a, b).tolist()
+        self._position = {(x, y): p for p, (x, y) in enumerate(zip(lo_id, hi_id, strict=True))}
+
+    def shortest_path(self, source: int, goal: int,
+                      rejected: Iterable[tuple[int, int]]) -> tuple[list[int] | None, int]:
+        """A shortest ``source`` → ``goal`` path avoiding ``rejected`` edges, and the vertices settled.
+
+        Returns:
+            ``(path of vertex ids or None, vertices settled)``: with a path, those a
+            Dijkstra stopping at ``goal`` settles (distance below the goal's, and the
+            goal); without, every vertex reachable from ``source``.
+        """
+        n = len(self.nodes)
+        if source not in self.index or goal not in self.index:
+            return None, 0
+        alive = np.ones(len(self._weights), dtype=bool)
+        for k in rejected:
+            p = self._position.get(k)
+            if p is not None:
+                alive[p] = False
+        graph = csr_matrix((self._weights[alive], (self._rows[alive], self._cols[alive])), shape=(n, n))
+        dist, pred = dijkstra(graph, directed=False, indices=self.index[source], return_predecessors=True)
+        g = self.index[goal]
+        if not np.isfinite(dist[g]):
+            return None, int(np.isfinite(dist).sum())
+        settled = int(np.count_nonzero(dist < dist[g])) + 1  # what a search stopping at the goal settles
+        path = [g]
+        while path[-1] != self.index[source]:
+            path.append(int(pred[path[-1]]))
+        return [int(self.nodes[i]) for i in path[::-1]], settled
