@@ -105,15 +105,15 @@ def _camera_interpolation(query: Query, rng: np.random.Generator, n: int, round_
     For ``s ~ U(0, 1)``: the camera's origin ``c(s) = (1 − s) c_a + s c_b + η`` (``η ~ N(0,
     (σ_r / 4)² I)`` [m]), its optical axis aimed at the target, its roll that of the
     rotation ``R_a exp(s log(R_aᵀ R_b))`` (the x axis of that rotation projected normal to
-    the optical axis), solved by IK from the joint interpolation at ``s``. A target on the
-    optical axis is as far inside the frustum as it can be, so such a vertex's edges keep
+    the optical axis), solved by batched IK (:func:`~dvc_pin.kinematics.ik.solve_ik_batch`)
+    from the joint interpolation at ``s``. A target on the optical axis is as far inside
+    the frustum as it can be, so such a vertex's edges keep
     it in view over the longest motions; and interpolating the origin and the roll keeps
     the vertices between the two ends. A visibility checker without a ``frame`` gives none.
     """
     import pinocchio as pin
 
-    from dvc_pin.errors import IKError
-    from dvc_pin.kinematics.ik import solve_ik
+    from dvc_pin.kinematics.ik import solve_ik_batch
 
     frame = getattr(query.visibility_checker, "frame", None)
     robot = query.roadmap.robot
@@ -122,27 +122,22 @@ def _camera_interpolation(query: Query, rng: np.random.Generator, n: int, round_
     T_a, T_b = robot.fk(query.q_start, frame), robot.fk(query.q_goal, frame)
     turn = pin.log3(T_a.rotation.T @ T_b.rotation)
     sigma = 0.25 * spread(query.options.dynamic_spread, round_)
-    found = []
-    for _ in range(n):
-        s = float(rng.uniform(0.0, 1.0))
-        c = (1 - s) * T_a.translation + s * T_b.translation + rng.normal(0.0, sigma, size=3)
-        z = query.target - c
-        if np.linalg.norm(z) < 1e-6:
-            continue
-        z = z / np.linalg.norm(z)
-        x = (T_a.rotation @ pin.exp3(s * turn))[:, 0]
-        x = x - (x @ z) * z
-        if np.linalg.norm(x) < 1e-6:
-            continue
-        x = x / np.linalg.norm(x)
-        pose = pin.SE3(np.column_stack([x, np.cross(z, x), z]), c)
-        q_init = np.clip(query.q_start + s * (query.q_goal - query.q_start), robot.lower, robot.upper)
-        try:
-            found.append(solve_ik(robot, frame, pose, q_init, seed=None, position_tolerance=1e-4,
-                                  rotation_tolerance=1e-3, max_iterations=40).q)
-        except IKError:
-            continue
-    return np.array(found).reshape(-1, robot.nq)
+    s = rng.uniform(0.0, 1.0, size=n)
+    c = ((1 - s)[:, None] * T_a.translation + s[:, None] * T_b.translation
+         + rng.normal(0.0, sigma, size=(n, 3)))
+    z = query.target - c
+    x = np.array([(T_a.rotation @ pin.exp3(si * turn))[:, 0] for si in s])
+    z_norm = np.linalg.norm(z, axis=1)
+    z = z / np.maximum(z_norm, 1e-300)[:, None]
+    x = x - np.einsum("ni,ni->n", x, z)[:, None] * z
+    x_norm = np.linalg.norm(x, axis=1)
+    ok = (z_norm >= 1e-6) & (x_norm >= 1e-6)
+    x = x / np.maximum(x_norm, 1e-300)[:, None]
+    R = np.stack([x, np.cross(z, x), z], axis=2)  # columns x, y, z
+    q_init = np.clip(query.q_start + s[:, None] * (query.q_goal - query.q_start), robot.lower, robot.upper)
+    q, converged = solve_ik_batch(robot, frame, R[ok], c[ok], q_init[ok], position_tolerance=1e-4,
+                                  rotation_tolerance=1e-3, max_iterations=40)
+    return q[converged].reshape(-1, robot.nq)
 
 
 def commit_vertices(roadmap: Roadmap, query: Query) -> int:

@@ -241,6 +241,9 @@ class SubgraphArrays:
         self._rows, self._cols = i[first], j[first]
         # a zero weight would be dropped as "no edge"; the smallest positive float keeps it
         self._weights = np.maximum(w[first], np.finfo(float).tiny)
+        n = len(self.nodes)  # rows sorted, then columns: the CSR order, entry p is edge p
+        indptr = np.searchsorted(self._rows, np.arange(n + 1))
+        self._graph = csr_matrix((self._weights.copy(), self._cols.copy(), indptr), shape=(n, n))
         a, b = self.nodes[self._rows], self.nodes[self._cols]
         lo_id, hi_id = np.minimum(a, b).tolist(), np.maximum(a, b).tolist()
         self._position = {(x, y): p for p, (x, y) in enumerate(zip(lo_id, hi_id, strict=True))}
@@ -254,15 +257,15 @@ class SubgraphArrays:
             Dijkstra stopping at ``goal`` settles (distance below the goal's, and the
             goal); without, every vertex reachable from ``source``.
         """
-        n = len(self.nodes)
         if source not in self.index or goal not in self.index:
             return None, 0
-        alive = np.ones(len(self._weights), dtype=bool)
-        for k in rejected:
+        data = self._graph.data
+        data[:] = self._weights
+        for k in rejected:  # an infinite weight: Dijkstra never relaxes the edge
             p = self._position.get(k)
             if p is not None:
-                alive[p] = False
-        graph = csr_matrix((self._weights[alive], (self._rows[alive], self._cols[alive])), shape=(n, n))
+                data[p] = np.inf
+        graph = self._graph
         dist, pred = dijkstra(graph, directed=False, indices=self.index[source], return_predecessors=True)
         g = self.index[goal]
         if not np.isfinite(dist[g]):
