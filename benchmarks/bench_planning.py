@@ -19,14 +19,19 @@
 The issue's figures are for 1000 vertices / 100 neighbours, eager. ``--small`` runs 200 / 20
 (a quick look on a shared machine).
 
+``--cache DIR`` keeps the built roadmaps in ``DIR`` (one ``.npz`` per sampler, size, seed
+and laziness) and loads them on the next run, printing the build figures stored with them:
+the 1000/100 eager build takes minutes with self-collision on, the queries seconds.
+
 Run: ``python benchmarks/bench_planning.py [--vertices 1000 --neighbours 100 --queries 50]
-[--small] [--lazy] [--workers N] [--verbose]``.
+[--small] [--lazy] [--workers N] [--cache DIR] [--samplers joints,view] [--verbose]``.
 """
 
 from __future__ import annotations
 
 import argparse
 import time
+from pathlib import Path
 
 import numpy as np
 
@@ -89,6 +94,8 @@ def main() -> None:
                         help="start/goal IK from near the scene's start (work) or from random "
                              "configurations (any: every IK branch, e.g. the arm over its head)")
     parser.add_argument("--workers", type=int, default=None)
+    parser.add_argument("--cache", default=None, help="folder to keep built roadmaps in and load them from")
+    parser.add_argument("--samplers", default="joints,view", help="comma-separated; queries use 'view'")
     args = parser.parse_args()
     if args.small:
         args.vertices, args.neighbours = 200, 20
@@ -101,21 +108,35 @@ def main() -> None:
     roadmaps = {}
     print(f"roadmaps: {args.vertices} vertices, {args.neighbours} neighbours, seed {args.seed}"
           f"{', lazy' if args.lazy else ', eager'}")
-    for sampler in ("joints", "view"):
-        roadmaps[sampler] = Roadmap.build(
-            robot, scene, collision, n_vertices=args.vertices, k_neighbours=args.neighbours,
-            seed=args.seed, sampler=sampler, lazy=args.lazy, progress=False, workers=args.workers)
+    print(f"  {'sampler':<7} {'build s':>8} {'sampling':>9} {'neighbours':>10} {'edges s':>8} "
+          f"{'edges':>7} {'tests/edge':>10} {'workers':>7}")
+    for sampler in args.samplers.split(","):
+        path = None
+        if args.cache:
+            kind = "lazy" if args.lazy else "eager"
+            path = Path(args.cache) / f"{sampler}_{args.vertices}_{args.neighbours}_{args.seed}_{kind}.npz"
+        loaded = path is not None and path.exists()
+        if loaded:
+            roadmaps[sampler] = Roadmap.load(path, robot, scene, collision)
+        else:
+            roadmaps[sampler] = Roadmap.build(
+                robot, scene, collision, n_vertices=args.vertices, k_neighbours=args.neighbours,
+                seed=args.seed, sampler=sampler, lazy=args.lazy, progress=False, workers=args.workers)
+            if path is not None:
+                path.parent.mkdir(parents=True, exist_ok=True)
+                roadmaps[sampler].save(path)
         s = roadmaps[sampler].stats
-        print(f"  {sampler:<6}: build {s.time_total_s:6.2f} s (sampling {s.time_sampling_s:.2f} s, "
-              f"neighbours {s.time_neighbours_s:.2f} s, edges {s.time_edges_s:.2f} s), "
-              f"{s.edges_kept} edges")
+        tests = s.checks / max(1, s.edges_tried) if not s.lazy else float("nan")
+        print(f"  {sampler:<7} {s.time_total_s:8.2f} {s.time_sampling_s:9.2f} {s.time_neighbours_s:10.2f} "
+              f"{s.time_edges_s:8.2f} {s.edges_kept:>7} {tests:10.0f} {s.workers:>7}"
+              f"{'  (loaded: the build stored with it)' if loaded else ''}")
 
     targets = bin_floor_targets(scene, rng, args.queries)
     for sampler, roadmap in roadmaps.items():
         fraction = np.mean([seeing_mask(visibility, roadmap.vertices, t).mean() for t in targets])
-        print(f"  {sampler:<6}: {100 * fraction:.1f}% of the vertices see a random bin-floor target")
+        print(f"  {sampler:<7}: {100 * fraction:.1f}% of the vertices see a random bin-floor target")
 
-    roadmap = roadmaps["view"]
+    roadmap = roadmaps["view" if "view" in roadmaps else next(iter(roadmaps))]
     queries = []
     inits = None
     if args.ends == "work":  # IK started near the scene's start: the arm facing the bin, elbow up
@@ -126,7 +147,8 @@ def main() -> None:
         if pair is not None:
             queries.append((pair[0], pair[1], target))
     print(f"\n{len(queries)} queries (of {args.queries} targets, a target with no two "
-          "collision-free seeing configurations found is skipped), on the view roadmap:")
+          f"collision-free seeing configurations found is skipped), ends '{args.ends}', on the "
+          f"{'view' if 'view' in roadmaps else 'first'} roadmap:")
     out: dict[str, tuple[list, list]] = {name: ([], []) for name in ("paper", "restart", "lazy")}
     for i, (q_a, q_b, target) in enumerate(queries):
         for name in ("paper", "restart"):
