@@ -278,6 +278,13 @@ def test_dynamic_sampling_turns_a_failure_into_a_success_and_survives_save_load(
     _assert_path_dense(cell, result, cell["target"])
     assert result.dynamic_vertices > 0 and len(roadmap.vertices) == n0 + result.dynamic_vertices
     assert roadmap.graph.number_of_nodes() == len(roadmap.vertices)
+    from dvc_pin.planning.graph import weighted_edges
+
+    u, v, w = weighted_edges(roadmap.graph)  # the searched arrays, extended by the commit
+    fresh = {(min(a, b), max(a, b)): d["weight"] for a, b, d in roadmap.graph.edges(data=True)}
+    assert len(u) == len(fresh)
+    kept = zip(u.tolist(), v.tolist(), w.tolist(), strict=True)
+    assert {(min(a, b), max(a, b)): x for a, b, x in kept} == fresh
     loaded = Roadmap.load(roadmap.save(tmp_path / "grown.npz"), cell["robot"], cell["scene"],
                           collision_checker=cell["collision"])
     np.testing.assert_array_equal(loaded.vertices, roadmap.vertices)

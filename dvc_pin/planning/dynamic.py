@@ -160,8 +160,12 @@ def commit_vertices(roadmap: Roadmap, query: Query) -> int:
         order = sorted(extra)
         remap = {t: n0 + i for i, t in enumerate(order)}
         roadmap.vertices = np.vstack([roadmap.vertices, np.array([extra[t] for t in order])])
+        remembered = roadmap.graph.graph.pop("_weighted_edges", None)
+        if remembered is not None and remembered[0] != (roadmap.graph.number_of_nodes(),
+                                                        roadmap.graph.number_of_edges()):
+            remembered = None
         roadmap.graph.add_nodes_from(remap.values())
-        roadmap.graph.graph.pop("_weighted_edges", None)
+        added: list[tuple[int, int, float]] = []
         seen: set[tuple[int, int]] = set()
         for u, nbrs in query._overlay.extra.items():
             for v, data in nbrs.items():
@@ -179,8 +183,16 @@ def commit_vertices(roadmap: Roadmap, query: Query) -> int:
                                clearance_lower_bound=clearance_lower_bound(verdict))
                 a, b = remap.get(u, u), remap.get(v, v)
                 roadmap.graph.add_edge(a, b, **row)
+                added.append((a, b, float(row["weight"])))
                 visibility = query.visibility.get(k)
                 if visibility is not None:
                     cache.put(key, edge_key(a, b), visibility)
         roadmap._tree = cKDTree(roadmap.vertices)
+        counts = (roadmap.graph.number_of_nodes(), roadmap.graph.number_of_edges())
+        if remembered is not None and counts[1] == remembered[0][1] + len(added):  # every edge new
+            new = np.array(added, dtype=float).reshape(-1, 3)
+            u, v, w = remembered[1]
+            roadmap.graph.graph["_weighted_edges"] = (counts, (
+                np.concatenate([u, new[:, 0].astype(np.int64)]),
+                np.concatenate([v, new[:, 1].astype(np.int64)]), np.concatenate([w, new[:, 2]])))
     return len(order)
