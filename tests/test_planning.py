@@ -306,3 +306,21 @@ def test_shortcutting_never_lengthens_and_survives_dense_rechecks(cell, eager):
         assert short.path_length <= short.length_before_shortcut + 1e-12
         assert set(short.nodes) <= set(plain.nodes) and short.nodes[0] == plain.nodes[0]
         _assert_path_dense(cell, short, cell["target"])
+
+
+def test_inner_point_test_never_refuses_a_certified_edge(cell):
+    from dvc_pin.planning.search import interior_sees
+
+    rng = np.random.default_rng(5)
+    vis, target = cell["visibility"], cell["target"]
+    q_a = cell["q_start"] + rng.normal(0.0, 0.3, size=(40, cell["robot"].nq))
+    q_b = q_a + rng.normal(0.0, 0.3, size=q_a.shape)
+    q_a, q_b = (np.clip(q, cell["robot"].lower, cell["robot"].upper) for q in (q_a, q_b))
+    sees = interior_sees(vis, q_a, q_b, target)
+    certified = np.array([vis.check(a, b, target).visible for a, b in zip(q_a, q_b, strict=True)])
+    assert certified.any() and not sees.all()  # both kinds occur among these segments
+    assert np.all(sees[certified])  # the necessary condition: a certified edge always passes
+    for a, b in zip(q_a[~sees], q_b[~sees], strict=True):  # and a refused one is outside somewhere
+        s = np.linspace(0.0, 1.0, 2001)
+        d = vis.camera.frustum.clearance(vis.target_in_camera_batch(a + s[:, None] * (b - a), target))
+        assert d.min() < 0.0

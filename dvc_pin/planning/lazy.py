@@ -20,7 +20,14 @@ One query, as :func:`lazy_search` runs it:
    goal, and the search goes on.
 5. *Shortcut* (option): :mod:`~dvc_pin.planning.shortcut` straightens the path.
 
-Completeness over the roadmap: an edge is rejected only when a checker refused it, so
+Before the checkers run on a path's edges, those whose sampled inner points lose the
+target (:func:`~dvc_pin.planning.search.interior_sees`, one batched FK) are rejected at once:
+edges the visibility checker would refuse, several per search. After :data:`BULK_AFTER`
+searches (a query whose paths keep failing), every edge of the subgraph gets that test
+at once, and again after each round of dynamic sampling.
+
+Completeness over the roadmap: an edge is rejected only when a checker refused it (or
+would: the sampled test above), so
 the search fails (without dynamic sampling) only if no path of the seeing subgraph has
 every edge certified. It solves every query ``"restart"`` solves: the start and goal are
 joined to their ``k_connect`` nearest *seeing* vertices, and every seeing vertex among
@@ -42,7 +49,7 @@ import numpy as np
 
 from dvc_pin.errors import BadParameterError
 from dvc_pin.planning.results import EdgeVerdict, PlanResult
-from dvc_pin.planning.search import GOAL, SubgraphArrays, seeing_mask
+from dvc_pin.planning.search import GOAL, SubgraphArrays, interior_sees, seeing_mask
 
 if TYPE_CHECKING:
     from dvc_pin.planning.query import Query
@@ -50,6 +57,8 @@ if TYPE_CHECKING:
 __all__ = ["LazyOptions", "check_edge", "lazy_search"]
 
 START = -1
+BULK_AFTER = 8  # searches after which every edge of the subgraph gets the inner-point test
+SWEEP_SAMPLES = 4  # inner points per edge of that test (a path's edges get INTERIOR_SAMPLES)
 
 
 @dataclass(frozen=True)
@@ -152,6 +161,8 @@ def lazy_search(query: Query, t0: float) -> PlanResult:
 
     arrays: SubgraphArrays | None = None
     arrays_extra = 0
+    swept = False
+    passed = np.empty(0, dtype=np.int64)
 
     def finish(result: PlanResult, before: float = float("nan")) -> PlanResult:
         return dataclasses.replace(result, expansions=expansions, seeing_vertices=int(mask.sum()),
@@ -166,6 +177,10 @@ def lazy_search(query: Query, t0: float) -> PlanResult:
         if arrays is None or len(extra) != arrays_extra:  # dynamic sampling changed the graph
             arrays_extra = len(extra)
             arrays = _subgraph(query, mask)
+            swept = False
+        if not swept and query._calls > BULK_AFTER:  # many rejections: test every edge at once
+            passed = _sweep(query, arrays, passed)
+            swept = True
         path, spent = arrays.shortest_path(START, GOAL, query.rejected)
         if spent > max_expansions - expansions:  # a search stopping at its budget finds nothing
             path, spent = None, int(max_expansions - expansions)
@@ -185,6 +200,8 @@ def lazy_search(query: Query, t0: float) -> PlanResult:
                 f"no path of the seeing subgraph is collision-free and keeps the target in view "
                 f"({int(mask.sum())} of {n} roadmap vertices see it, {len(query.rejected)} edges "
                 f"rejected, {len(extra)} vertices added by dynamic sampling in {rounds} rounds)")))
+        if _refuse_unseen(query, list(zip(path[:-1], path[1:], strict=True))):
+            continue  # edges whose inner points lose the target: rejected, search again
         for u, v in zip(path[:-1], path[1:], strict=True):
             if time.perf_counter() >= deadline or not check_edge(query, u, v, key):
                 break  # a rejected edge: search again; the deadline: reported at the top
@@ -196,6 +213,50 @@ def lazy_search(query: Query, t0: float) -> PlanResult:
                 path = shortcut(query, path, deadline)
                 query.timings["shortcut"] = time.perf_counter() - t
             return finish(query._success(t0, path), before)
+
+
+def _refuse_unseen(query: Query, candidates: list[tuple[int, int]]) -> int:
+    """Reject the unchecked edges failing :func:`~dvc_pin.planning.search.interior_sees`; how many."""
+    from dvc_pin.planning.query import edge_key
+
+    t = time.perf_counter()
+    edges = [(u, v) for u, v in candidates
+             if edge_key(u, v) not in query.visibility and edge_key(u, v) not in query.rejected]
+    if not edges:
+        return 0
+    q_a = np.array([query._q(u) for u, _ in edges])
+    q_b = np.array([query._q(v) for _, v in edges])
+    sees = interior_sees(query.visibility_checker, q_a, q_b, query.target)
+    for (u, v), ok in zip(edges, sees, strict=True):
+        if not ok:
+            query.rejected.add(edge_key(u, v))
+    query.timings["prefilter"] = query.timings.get("prefilter", 0.0) + time.perf_counter() - t
+    return int(len(edges) - sees.sum())
+
+
+def _sweep(query: Query, arrays: SubgraphArrays, passed: np.ndarray) -> np.ndarray:
+    """:func:`~dvc_pin.planning.search.interior_sees` on the subgraph's edges not in ``passed``.
+
+    Rejects the failing ones; returns ``passed`` with the edges that passed added (codes
+    ``(min + 2) · 2³² + (max + 2)`` of their ids, so a later sweep skips them).
+    """
+    from dvc_pin.planning.query import edge_key
+
+    t = time.perf_counter()
+    i, j = arrays.edges()
+    a, b = arrays.nodes[i], arrays.nodes[j]
+    codes = (np.minimum(a, b) + 2) * 2**32 + (np.maximum(a, b) + 2)
+    new = ~np.isin(codes, passed)
+    positions = np.unique(np.concatenate([i[new], j[new]]))
+    coords = np.zeros((len(arrays.nodes), query.roadmap.robot.nq))
+    for p in positions.tolist():
+        coords[p] = query._q(int(arrays.nodes[p]))
+    sees = interior_sees(query.visibility_checker, coords[i[new]], coords[j[new]], query.target,
+                         SWEEP_SAMPLES)
+    for u, v in zip(a[new][~sees].tolist(), b[new][~sees].tolist(), strict=True):
+        query.rejected.add(edge_key(u, v))
+    query.timings["prefilter"] = query.timings.get("prefilter", 0.0) + time.perf_counter() - t
+    return np.concatenate([passed, codes[new][sees]])
 
 
 def _connect(query: Query, seeing: np.ndarray) -> None:

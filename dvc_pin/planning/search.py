@@ -49,9 +49,11 @@ import numpy as np
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import dijkstra
 
-__all__ = ["SLACK", "SubgraphArrays", "VerdictCache", "astar", "checker_fingerprint", "seeing_mask"]
+__all__ = ["INTERIOR_SAMPLES", "SLACK", "SubgraphArrays", "VerdictCache", "astar", "checker_fingerprint",
+           "interior_sees", "seeing_mask"]
 
 SLACK = 1e-9  # [m] a vertex is kept when its clearance exceeds tolerance - SLACK
+INTERIOR_SAMPLES = 16  # evenly spaced inner points of a segment :func:`interior_sees` looks at
 GOAL = -2
 _MAX_KEYS = 16  # (target, checker) entries the cache keeps, least recently used dropped
 
@@ -74,6 +76,34 @@ def seeing_mask(checker: Any, qs: np.ndarray, target: np.ndarray) -> np.ndarray:
         return np.array([bool(checker.is_visible(q, target)) for q in qs])
     d = camera.frustum.clearance(batch(qs, target))
     return np.asarray(d > float(checker.tolerance) - SLACK)
+
+
+def interior_sees(checker: Any, q_a: np.ndarray, q_b: np.ndarray, target: np.ndarray,
+                  samples: int = INTERIOR_SAMPLES) -> np.ndarray:
+    """``(E,)`` bool: False where the target is outside the frustum at an inner point of ``q_a[e] → q_b[e]``.
+
+    A necessary condition of a certified edge, checked before the checker runs. The
+    checker is sound: a segment it certifies visible keeps the target inside the frustum
+    (clearance ``d > 0``) at every ``s``, in particular at ``s_i = i / (samples + 1)``,
+    ``i = 1..samples``. So an edge with ``d(s_i) < −SLACK`` at one of them (one batched
+    FK over all edges and samples; :data:`SLACK` covers FK rounding) is one the checker
+    would refuse, and refusing it at once loses no path. Finding several such edges of
+    a path at once saves a search per edge. A checker without the batched interface
+    (see :func:`seeing_mask`) gives all True: nothing is refused here.
+    """
+    q_a, q_b = np.asarray(q_a, float), np.asarray(q_b, float)
+    batch = getattr(checker, "target_in_camera_batch", None)
+    camera = getattr(checker, "camera", None)
+    if len(q_a) == 0 or batch is None or camera is None:
+        return np.ones(len(q_a), dtype=bool)
+    s = np.arange(1, samples + 1) / (samples + 1)
+    out = np.empty(len(q_a), dtype=bool)
+    for i in range(0, len(q_a), 4096):  # chunks: the batched FK's arrays stay small
+        a, b = q_a[i:i + 4096], q_b[i:i + 4096]
+        qs = (a[:, None, :] + s[None, :, None] * (b - a)[:, None, :]).reshape(-1, q_a.shape[1])
+        d = camera.frustum.clearance(batch(qs, target)).reshape(len(a), samples)
+        out[i:i + 4096] = np.all(d >= -SLACK, axis=1)
+    return out
 
 
 def checker_fingerprint(checker: Any) -> tuple[Any, ...]:
@@ -247,6 +277,10 @@ class SubgraphArrays:
         a, b = self.nodes[self._rows], self.nodes[self._cols]
         lo_id, hi_id = np.minimum(a, b).tolist(), np.maximum(a, b).tolist()
         self._position = {(x, y): p for p, (x, y) in enumerate(zip(lo_id, hi_id, strict=True))}
+
+    def edges(self) -> tuple[np.ndarray, np.ndarray]:
+        """The edges' ends ``(i, j)`` as positions in ``nodes``, each undirected edge once."""
+        return self._rows, self._cols
 
     def shortest_path(self, source: int, goal: int,
                       rejected: Iterable[tuple[int, int]]) -> tuple[list[int] | None, int]:
