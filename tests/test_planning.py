@@ -278,6 +278,13 @@ def test_dynamic_sampling_turns_a_failure_into_a_success_and_survives_save_load(
     _assert_path_dense(cell, result, cell["target"])
     assert result.dynamic_vertices > 0 and len(roadmap.vertices) == n0 + result.dynamic_vertices
     assert roadmap.graph.number_of_nodes() == len(roadmap.vertices)
+    from dvc_pin.planning.graph import weighted_edges
+
+    u, v, w = weighted_edges(roadmap.graph)  # the searched arrays, extended by the commit
+    fresh = {(min(a, b), max(a, b)): d["weight"] for a, b, d in roadmap.graph.edges(data=True)}
+    assert len(u) == len(fresh)
+    kept = zip(u.tolist(), v.tolist(), w.tolist(), strict=True)
+    assert {(min(a, b), max(a, b)): x for a, b, x in kept} == fresh
     loaded = Roadmap.load(roadmap.save(tmp_path / "grown.npz"), cell["robot"], cell["scene"],
                           collision_checker=cell["collision"])
     np.testing.assert_array_equal(loaded.vertices, roadmap.vertices)
@@ -299,3 +306,21 @@ def test_shortcutting_never_lengthens_and_survives_dense_rechecks(cell, eager):
         assert short.path_length <= short.length_before_shortcut + 1e-12
         assert set(short.nodes) <= set(plain.nodes) and short.nodes[0] == plain.nodes[0]
         _assert_path_dense(cell, short, cell["target"])
+
+
+def test_inner_point_test_never_refuses_a_certified_edge(cell):
+    from dvc_pin.planning.search import interior_sees
+
+    rng = np.random.default_rng(5)
+    vis, target = cell["visibility"], cell["target"]
+    q_a = cell["q_start"] + rng.normal(0.0, 0.3, size=(40, cell["robot"].nq))
+    q_b = q_a + rng.normal(0.0, 0.3, size=q_a.shape)
+    q_a, q_b = (np.clip(q, cell["robot"].lower, cell["robot"].upper) for q in (q_a, q_b))
+    sees = interior_sees(vis, q_a, q_b, target)
+    certified = np.array([vis.check(a, b, target).visible for a, b in zip(q_a, q_b, strict=True)])
+    assert certified.any() and not sees.all()  # both kinds occur among these segments
+    assert np.all(sees[certified])  # the necessary condition: a certified edge always passes
+    for a, b in zip(q_a[~sees], q_b[~sees], strict=True):  # and a refused one is outside somewhere
+        s = np.linspace(0.0, 1.0, 2001)
+        d = vis.camera.frustum.clearance(vis.target_in_camera_batch(a + s[:, None] * (b - a), target))
+        assert d.min() < 0.0

@@ -26,6 +26,14 @@ Every edge's weight is the Euclidean joint-space length of its segment, ``‖q_u
 so by the triangle inequality ``h(u) <= w(u, v) + h(v)``: ``h`` is consistent (hence
 admissible), and A* with a closed set returns a shortest path of the subgraph, the path
 Dijkstra would find, while expanding only the vertices whose ``g + h`` is below its length.
+
+:class:`SubgraphArrays` is the same search's fast form, the one a query runs: the seeing
+subgraph (with the query's start, goal and added vertices) copied once into arrays,
+each undirected edge once, and each search a compiled Dijkstra
+(``scipy.sparse.csgraph.dijkstra``) on the edges not rejected. Dijkstra is A* with
+``h = 0``; both return a shortest path of the same graph (ties aside), so the choice
+changes the speed, not what can be found; in C, settling every vertex of a subgraph of
+a few hundred vertices costs less than a Python A* expanding a few of them.
 """
 
 from __future__ import annotations
@@ -38,10 +46,14 @@ from collections.abc import Callable, Iterable, Mapping
 from typing import Any
 
 import numpy as np
+from scipy.sparse import csr_matrix
+from scipy.sparse.csgraph import dijkstra
 
-__all__ = ["SLACK", "VerdictCache", "astar", "checker_fingerprint", "seeing_mask"]
+__all__ = ["INTERIOR_SAMPLES", "SLACK", "SubgraphArrays", "VerdictCache", "astar", "checker_fingerprint",
+           "interior_sees", "seeing_mask"]
 
 SLACK = 1e-9  # [m] a vertex is kept when its clearance exceeds tolerance - SLACK
+INTERIOR_SAMPLES = 16  # evenly spaced inner points of a segment :func:`interior_sees` looks at
 GOAL = -2
 _MAX_KEYS = 16  # (target, checker) entries the cache keeps, least recently used dropped
 
@@ -64,6 +76,34 @@ def seeing_mask(checker: Any, qs: np.ndarray, target: np.ndarray) -> np.ndarray:
         return np.array([bool(checker.is_visible(q, target)) for q in qs])
     d = camera.frustum.clearance(batch(qs, target))
     return np.asarray(d > float(checker.tolerance) - SLACK)
+
+
+def interior_sees(checker: Any, q_a: np.ndarray, q_b: np.ndarray, target: np.ndarray,
+                  samples: int = INTERIOR_SAMPLES) -> np.ndarray:
+    """``(E,)`` bool: False where the target is outside the frustum at an inner point of ``q_a[e] → q_b[e]``.
+
+    A necessary condition of a certified edge, checked before the checker runs. The
+    checker is sound: a segment it certifies visible keeps the target inside the frustum
+    (clearance ``d > 0``) at every ``s``, in particular at ``s_i = i / (samples + 1)``,
+    ``i = 1..samples``. So an edge with ``d(s_i) < −SLACK`` at one of them (one batched
+    FK over all edges and samples; :data:`SLACK` covers FK rounding) is one the checker
+    would refuse, and refusing it at once loses no path. Finding several such edges of
+    a path at once saves a search per edge. A checker without the batched interface
+    (see :func:`seeing_mask`) gives all True: nothing is refused here.
+    """
+    q_a, q_b = np.asarray(q_a, float), np.asarray(q_b, float)
+    batch = getattr(checker, "target_in_camera_batch", None)
+    camera = getattr(checker, "camera", None)
+    if len(q_a) == 0 or batch is None or camera is None:
+        return np.ones(len(q_a), dtype=bool)
+    s = np.arange(1, samples + 1) / (samples + 1)
+    out = np.empty(len(q_a), dtype=bool)
+    for i in range(0, len(q_a), 4096):  # chunks: the batched FK's arrays stay small
+        a, b = q_a[i:i + 4096], q_b[i:i + 4096]
+        qs = (a[:, None, :] + s[None, :, None] * (b - a)[:, None, :]).reshape(-1, q_a.shape[1])
+        d = camera.frustum.clearance(batch(qs, target)).reshape(len(a), samples)
+        out[i:i + 4096] = np.all(d >= -SLACK, axis=1)
+    return out
 
 
 def checker_fingerprint(checker: Any) -> tuple[Any, ...]:
@@ -199,3 +239,73 @@ def astar(
                 pred[u] = v
                 heapq.heappush(fringe, (g_u + heuristic(u), next(counter), u))
     return None, expansions
+
+
+class SubgraphArrays:
+    """A subgraph as arrays for scipy's Dijkstra: ``nodes`` and each undirected edge once.
+
+    Args:
+        nodes: the vertex ids the search may enter (e.g. ``START``, ``GOAL``, the seeing
+            vertices and the query's added ones), distinct.
+        u, v, weights: the candidate edges; those with an end outside ``nodes`` are left
+            out, and of an edge given twice the lighter copy is kept.
+    """
+
+    def __init__(self, nodes: Iterable[int], u: np.ndarray, v: np.ndarray, weights: np.ndarray):
+        self.nodes = np.array(list(nodes), dtype=np.int64)
+        self.index = {int(x): i for i, x in enumerate(self.nodes)}
+        lo = int(self.nodes.min()) if len(self.nodes) else 0
+        span = (int(self.nodes.max()) - lo + 1) if len(self.nodes) else 0
+        local = np.full(span, -1, dtype=np.int64)
+        local[self.nodes - lo] = np.arange(len(self.nodes))
+        u, v = np.asarray(u, np.int64), np.asarray(v, np.int64)
+        weights = np.asarray(weights, float)
+        inside = (u >= lo) & (u < lo + span) & (v >= lo) & (v < lo + span)
+        i, j, w = local[u[inside] - lo], local[v[inside] - lo], weights[inside]
+        keep = (i >= 0) & (j >= 0) & (i != j)
+        i, j, w = np.minimum(i[keep], j[keep]), np.maximum(i[keep], j[keep]), w[keep]
+        order = np.lexsort((w, j, i))  # per pair, the lightest first
+        i, j, w = i[order], j[order], w[order]
+        first = np.ones(len(i), dtype=bool)
+        first[1:] = (i[1:] != i[:-1]) | (j[1:] != j[:-1])
+        self._rows, self._cols = i[first], j[first]
+        # a zero weight would be dropped as "no edge"; the smallest positive float keeps it
+        self._weights = np.maximum(w[first], np.finfo(float).tiny)
+        n = len(self.nodes)  # rows sorted, then columns: the CSR order, entry p is edge p
+        indptr = np.searchsorted(self._rows, np.arange(n + 1))
+        self._graph = csr_matrix((self._weights.copy(), self._cols.copy(), indptr), shape=(n, n))
+        a, b = self.nodes[self._rows], self.nodes[self._cols]
+        lo_id, hi_id = np.minimum(a, b).tolist(), np.maximum(a, b).tolist()
+        self._position = {(x, y): p for p, (x, y) in enumerate(zip(lo_id, hi_id, strict=True))}
+
+    def edges(self) -> tuple[np.ndarray, np.ndarray]:
+        """The edges' ends ``(i, j)`` as positions in ``nodes``, each undirected edge once."""
+        return self._rows, self._cols
+
+    def shortest_path(self, source: int, goal: int,
+                      rejected: Iterable[tuple[int, int]]) -> tuple[list[int] | None, int]:
+        """A shortest ``source`` → ``goal`` path avoiding ``rejected`` edges, and the vertices settled.
+
+        Returns:
+            ``(path of vertex ids or None, vertices settled)``: with a path, those a
+            Dijkstra stopping at ``goal`` settles (distance below the goal's, and the
+            goal); without, every vertex reachable from ``source``.
+        """
+        if source not in self.index or goal not in self.index:
+            return None, 0
+        data = self._graph.data
+        data[:] = self._weights
+        for k in rejected:  # an infinite weight: Dijkstra never relaxes the edge
+            p = self._position.get(k)
+            if p is not None:
+                data[p] = np.inf
+        graph = self._graph
+        dist, pred = dijkstra(graph, directed=False, indices=self.index[source], return_predecessors=True)
+        g = self.index[goal]
+        if not np.isfinite(dist[g]):
+            return None, int(np.isfinite(dist).sum())
+        settled = int(np.count_nonzero(dist < dist[g])) + 1  # what a search stopping at the goal settles
+        path = [g]
+        while path[-1] != self.index[source]:
+            path.append(int(pred[path[-1]]))
+        return [int(self.nodes[i]) for i in path[::-1]], settled
