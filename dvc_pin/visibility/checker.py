@@ -326,17 +326,7 @@ class VisibilityChecker:
                     reason = f"outside at an endpoint ({where}: within tolerance of {face})"
                 else:
                     reason = f"outside at an endpoint ({where}: beyond {face})"
-        return VisibilityResult(
-            visible=cert.certified,
-            evaluations=cert.evaluations,
-            kinematics_calls=provider.calls,
-            min_sampled_clearance=cert.min_sampled_clearance,
-            witness=cert.witness,
-            face=face,
-            reason=reason,
-            certificate=cert,
-            derivative_tests=cert.second_tests,
-        )
+        return VisibilityResult.from_certificate(cert, provider.calls, face, reason)
 
     def check_path(self, waypoints, target, *, record: bool = False) -> PathVisibilityResult:
         """Check a piecewise-linear path segment by segment, stopping at the first failure.

@@ -67,6 +67,25 @@ class VisibilityResult:
     occluder: str | None = None
     line_of_sight: str | None = None
 
+    @classmethod
+    def from_certificate(cls, cert: Certificate, kinematics_calls: int, face: str | None, reason: str,
+                         *, occluder: str | None = None,
+                         line_of_sight: str | None = None) -> VisibilityResult:
+        """The result of a check from its engine certificate, its cost, its face and reason."""
+        return cls(
+            visible=cert.certified,
+            evaluations=cert.evaluations,
+            kinematics_calls=kinematics_calls,
+            min_sampled_clearance=cert.min_sampled_clearance,
+            witness=cert.witness,
+            face=face,
+            reason=reason,
+            certificate=cert,
+            derivative_tests=cert.second_tests,
+            occluder=occluder,
+            line_of_sight=line_of_sight,
+        )
+
     @property
     def clearance_lower_bound(self) -> float:
         """A certified lower bound on the clearance along the motion [m] (NaN unless visible)."""

@@ -111,16 +111,5 @@ def run_view_check(
             reason = _sight_reason(provider, cert, occluder, label)
     elif checker.sight is not None:
         reason = f"{reason}, unoccluded"
-    return VisibilityResult(
-        visible=cert.certified,
-        evaluations=cert.evaluations,
-        kinematics_calls=provider.calls,
-        min_sampled_clearance=cert.min_sampled_clearance,
-        witness=cert.witness,
-        face=face,
-        reason=reason,
-        certificate=cert,
-        derivative_tests=cert.second_tests,
-        occluder=occluder,
-        line_of_sight=line_of_sight_note(checker, target),
-    )
+    return VisibilityResult.from_certificate(cert, provider.calls, face, reason, occluder=occluder,
+                                             line_of_sight=line_of_sight_note(checker, target))
