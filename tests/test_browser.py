@@ -251,7 +251,9 @@ def test_animation_moves_the_arm_and_turns_the_sight_line_red(tmp_path):
     exp = paper_experiments()[2]  # Experiment 3: the target leaves the view (s ≈ 0.7)
     middle = 0.5 * (exp.q_start + exp.q_end)
     with Viewer(load_robot("irb6600"), camera=PinholeCamera.paper()) as viewer:
-        viewer.show_target(exp.target)
+        # a 10 cm target draws a 2 cm sight bar: tens of pixels wide in a view framing the
+        # whole arm, whatever the arm's pose at the moment of the screenshot
+        viewer.show_target(exp.target, radius=0.1)
         viewer.show_frustum(depth=1.5)
         viewer.animate_path([exp.q_start, middle, exp.q_end], visibility=[True, False],
                             seconds_per_segment=3.0)
@@ -265,6 +267,8 @@ def test_animation_moves_the_arm_and_turns_the_sight_line_red(tmp_path):
         return int(((hue >= lo) & (hue <= hi) & (saturation > 0.6) & (value > 0.3)).sum())
 
     green, red = (95.0, 150.0), (0.0, 8.0)
-    assert pixels(first, *green) > 30 and pixels(first, *red) < 10, "first segment: green line"
-    assert pixels(second, *red) > 30 and pixels(second, *green) < 10, "second segment: red line"
+    counts = {name: (pixels(first, *hue), pixels(second, *hue))
+              for name, hue in (("green", green), ("red", red))}
+    assert counts["green"][0] > 30 and counts["red"][0] < 10, f"first segment: green line ({counts})"
+    assert counts["red"][1] > 30 and counts["green"][1] < 10, f"second segment: red line ({counts})"
     assert np.abs(first - second).mean() > 0.002, "the arm did not move"
