@@ -3,8 +3,6 @@
 from __future__ import annotations
 
 import pickle
-import sys
-import threading
 
 import coal
 import numpy as np
@@ -17,6 +15,7 @@ from _geometry import (
     relative_travel,
     surface_points,
 )
+from _threads import race
 
 from dvc_pin import CollisionChecker, load_robot, load_scene
 from dvc_pin.errors import BadParameterError, ConfigurationError
@@ -537,29 +536,13 @@ def test_one_checker_shared_by_four_threads_gives_the_serial_answers(scene_name,
     shared = CollisionChecker(scene.robot, scene, self_collision=self_collision)  # a cold cache
     threaded: list = [None] * len(segments)
     scratch = {}
-    barrier = threading.Barrier(4)
-    errors = []
 
     def work(k):
-        try:
-            barrier.wait()
-            scratch[k] = (shared.data, shared.geometry_data)
-            for i in range(k, len(segments), 4):
-                threaded[i] = _summary(shared.check(*segments[i]))
-        except BaseException as exc:  # reported below, in the test's thread
-            errors.append(exc)
+        scratch[k] = (shared.data, shared.geometry_data)
+        for i in range(k, len(segments), 4):
+            threaded[i] = _summary(shared.check(*segments[i]))
 
-    interval = sys.getswitchinterval()
-    sys.setswitchinterval(1e-5)  # switch threads often: inside checks, not between them
-    try:
-        threads = [threading.Thread(target=work, args=(k,)) for k in range(4)]
-        for t in threads:
-            t.start()
-        for t in threads:
-            t.join()
-    finally:
-        sys.setswitchinterval(interval)
-    assert not errors, errors
+    race(work)
     assert threaded == serial
     assert len({id(d) for d, _ in scratch.values()}) == 4  # one Data per thread
     assert len({id(g) for _, g in scratch.values()}) == 4  # one GeometryData per thread

@@ -17,14 +17,13 @@ from __future__ import annotations
 import concurrent.futures as cf
 import multiprocessing
 import pickle
-import sys
-import threading
 
 import coal
 import numpy as np
 import pinocchio as pin
 import pytest
 from _cells import edited_cell, plate
+from _threads import race
 
 from dvc_pin import CollisionChecker, load_robot, load_scene
 from dvc_pin.camera import PinholeCamera
@@ -225,31 +224,15 @@ def test_one_collision_and_one_visibility_checker_shared_by_four_threads(cell):
     assert len({s[0][0] for s in serial}) == 2 and len({s[1][0] for s in serial}) == 2  # both verdicts
     collision, visibility = fresh()  # shared by the threads, cold caches
     results = [[None] * len(segments) for _ in range(4)]
-    errors = []
-    barrier = threading.Barrier(4)
 
     def work(k):
-        try:
-            barrier.wait()
-            order = np.random.default_rng(k).permutation(len(segments))
-            for i in order:
-                a, b = segments[i]
-                results[k][i] = (_collision_summary(collision.check(a, b)),
-                                 _visibility_summary(visibility.check(a, b, target)))
-        except BaseException as exc:  # noqa: BLE001 - reported below, in the test's thread
-            errors.append(exc)
+        order = np.random.default_rng(k).permutation(len(segments))
+        for i in order:
+            a, b = segments[i]
+            results[k][i] = (_collision_summary(collision.check(a, b)),
+                             _visibility_summary(visibility.check(a, b, target)))
 
-    interval = sys.getswitchinterval()
-    sys.setswitchinterval(1e-5)  # switch threads often: inside checks, not between them
-    try:
-        threads = [threading.Thread(target=work, args=(k,)) for k in range(4)]
-        for t in threads:
-            t.start()
-        for t in threads:
-            t.join()
-    finally:
-        sys.setswitchinterval(interval)
-    assert not errors, errors
+    race(work)
     for k in range(4):
         assert results[k] == serial
 

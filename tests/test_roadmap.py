@@ -13,6 +13,7 @@ from dataclasses import dataclass
 import networkx as nx
 import numpy as np
 import pytest
+from _threads import race
 
 from dvc_pin.errors import (
     BadParameterError,
@@ -577,31 +578,17 @@ def test_threads_planning_on_one_eager_roadmap_get_the_serial_results(eager, cel
 
 
 def test_threads_planning_on_one_lazy_roadmap_return_only_certified_edges(cell):
-    import threading
-
     roadmap = Roadmap.build(cell["robot"], cell["scene"], cell["collision"], n_vertices=150,
                             k_neighbours=15, seed=0, lazy=True, progress=False)
     queries = _queries(roadmap, cell)
     before = {frozenset((u, v)) for u, v in roadmap.graph.edges()}
-    results, errors = [], []
-    start = threading.Barrier(4)
+    results = []
 
-    def worker(mine):
-        start.wait()
-        for q_a, q_b, replan in mine:
-            try:
-                results.append(roadmap.plan(q_a, q_b, cell["target"], cell["visibility"],
-                                            replan=replan))
-            except BaseException as exc:  # noqa: BLE001 - reported below
-                errors.append(exc)
+    def worker(i):
+        for q_a, q_b, replan in queries[i::4] + queries[(i + 1) % 4::4]:
+            results.append(roadmap.plan(q_a, q_b, cell["target"], cell["visibility"], replan=replan))
 
-    threads = [threading.Thread(target=worker, args=(queries[i::4] + queries[(i + 1) % 4::4],))
-               for i in range(4)]
-    for thread in threads:
-        thread.start()
-    for thread in threads:
-        thread.join()
-    assert not errors, errors
+    race(worker)
     assert len(results) == 2 * len(queries) and any(r.success for r in results)
     after = {frozenset((u, v)) for u, v in roadmap.graph.edges()}
     assert after <= before and set(roadmap.graph.nodes) == set(range(len(roadmap.vertices)))
