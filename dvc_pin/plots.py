@@ -137,6 +137,26 @@ def _rectangle(x: float, y: float, w: float, h: float, **kw: Any) -> Any:
     return Rectangle((x, y), w, h, **kw)
 
 
+def _clearance_mm(s: Any, clearance: Any) -> tuple[np.ndarray, np.ndarray]:
+    """``s`` and the clearances in millimetres, checked to be 1-D of one length."""
+    s = np.asarray(s, dtype=float)
+    d_mm = 1e3 * np.asarray(clearance, dtype=float)
+    if s.shape != d_mm.shape or s.ndim != 1:
+        raise BadParameterError(f"s and clearance must be 1-D of one length, got {s.shape}, {d_mm.shape}")
+    return s, d_mm
+
+
+def _finish(ax: Any, xlabel: str, ylabel: str, title: str | None) -> Any:
+    """Label, grid and legend a clearance plot; returns ``ax``."""
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    ax.grid(True, lw=0.3, alpha=0.6)
+    ax.legend(loc="best", fontsize="small")
+    if title:
+        ax.set_title(title)
+    return ax
+
+
 def plot_clearance(
     s: Any,
     clearance: Any,
@@ -158,10 +178,7 @@ def plot_clearance(
     Returns:
         The Axes.
     """
-    s = np.asarray(s, dtype=float)
-    d_mm = 1e3 * np.asarray(clearance, dtype=float)
-    if s.shape != d_mm.shape or s.ndim != 1:
-        raise BadParameterError(f"s and clearance must be 1-D of one length, got {s.shape}, {d_mm.shape}")
+    s, d_mm = _clearance_mm(s, clearance)
     ax = _axes(ax)
     ax.plot(s, d_mm, color="tab:blue", lw=1.5, label="clearance d")
     ax.axhline(0.0, color="black", lw=1.0)
@@ -170,13 +187,7 @@ def plot_clearance(
     if tolerance is not None:
         ax.axhline(1e3 * tolerance, color="grey", ls=":", lw=1.0, label="tolerance")
     ax.set_xlim(float(s.min()), float(s.max()))
-    ax.set_xlabel("s (segment parameter)")
-    ax.set_ylabel("clearance d [mm]")
-    ax.grid(True, lw=0.3, alpha=0.6)
-    ax.legend(loc="best", fontsize="small")
-    if title:
-        ax.set_title(title)
-    return ax
+    return _finish(ax, "s (segment parameter)", "clearance d [mm]", title)
 
 
 def plot_sight_clearance(
@@ -198,10 +209,7 @@ def plot_sight_clearance(
     Returns:
         The Axes.
     """
-    s = np.asarray(s, dtype=float)
-    d_mm = 1e3 * np.asarray(clearance, dtype=float)
-    if s.shape != d_mm.shape or s.ndim != 1:
-        raise BadParameterError(f"s and clearance must be 1-D of one length, got {s.shape}, {d_mm.shape}")
+    s, d_mm = _clearance_mm(s, clearance)
     blocked = d_mm <= 0
     if occluders is not None and blocked.any():
         names = sorted({str(occluders[i]) for i in np.flatnonzero(blocked) if occluders[i] is not None})
@@ -211,14 +219,8 @@ def plot_sight_clearance(
     ax.axhline(0.0, color="black", lw=1.0)
     if blocked.any():
         ax.fill_between(s, d_mm, 0.0, where=blocked, color="tab:red", alpha=0.3, interpolate=True)
-    ax.set_xlabel("s (path parameter: segment i spans [i, i+1])")
-    ax.set_ylabel("sight-line clearance [mm]")
-    ax.grid(True, lw=0.3, alpha=0.6)
-    ax.legend(loc="best", fontsize="small")
-    if title:
-        ax.set_title(title)
     line.set_gid("sight-clearance")
-    return ax
+    return _finish(ax, "s (path parameter: segment i spans [i, i+1])", "sight-line clearance [mm]", title)
 
 
 def plot_bisection_tree(certificate: Certificate, ax: Any = None, *, title: str | None = None) -> Any:
