@@ -4,10 +4,11 @@ Two workloads, both with the checker's defaults (``bound="tight"``, self-collisi
 
 - ``bin``: roadmap edges in ``scenes/bin_picking.yaml`` (IRB6600, its tool and camera
   geometry): the vertices a ``Roadmap.build`` draws (``sampler="joints"``, seeded), their
-  k-nearest-neighbour candidate edges in the build's order, the first ``--edges`` of them
-  checked in this process (so a vertex's distances are remembered across its edges, as in
-  a build's chunk); then a real serial build of a small roadmap (``--build V/K``), and the
-  eager 1000/100 build time extrapolated from the per-edge time and the edge count;
+  k-nearest-neighbour candidate edges, ``--edges`` of them drawn at random and checked in
+  this process in the build's order twice: with the ends' distances and radii not yet
+  known, then known (as for almost every edge of a build: a vertex ends ~100 edges);
+  then a real serial build of a small roadmap (``--build V/K``), and the eager 1000/100
+  build time extrapolated from the per-edge time (ends known) and the edge count;
 - ``ur5``: ``--paths`` random whole-range straight paths of the UR5 in
   ``scenes/ur5_boxes.yaml`` (self-collision with its SRDF), on the meshes (the default)
   and on the hulls.
@@ -19,7 +20,9 @@ verdicts (compare two runs: equal digests are equal verdicts, path by path).
 ``--profile`` adds cProfile's top functions of the bin workload.
 
 ``--against DIR`` runs the same script on another copy of the package (e.g. an export
-of the main branch) first, in a child process, so both figures come from one run:
+of the main branch, ``git archive main | tar -x -C DIR``) and on this one, alternately in
+child processes (``--rounds`` times each, the fastest kept), so both figures come from
+one run under the same load:
 
     python benchmarks/bench_collision_query.py [--edges 600] [--paths 200] [--build 200/20]
         [--against /tmp/dvc_before] [--profile]
@@ -86,14 +89,15 @@ def _figures(name, checker, segments):
 
 
 def bin_edges(n_vertices, k, n_edges, seed):
-    """The first ``n_edges`` candidate edges of a seeded joint-sampled bin roadmap, in build order."""
+    """``n_edges`` random candidate edges of a seeded joint-sampled bin roadmap, in build order."""
     scene = load_scene("bin_picking")
     checker = CollisionChecker(scene.robot, scene)
     name, sample = resolve_sampler("joints")
     V, _ = draw_vertices(scene.robot, scene, checker, sample, np.random.default_rng(seed), n_vertices,
                          max_samples=100 * n_vertices, name=name)
-    pairs = candidate_pairs(V, k)[:n_edges]
-    return scene, checker, [(V[i], V[j]) for i, j in pairs]
+    pairs = candidate_pairs(V, k)
+    keep = np.sort(np.random.default_rng(seed).choice(len(pairs), min(n_edges, len(pairs)), replace=False))
+    return scene, checker, [(V[i], V[j]) for i, j in pairs[keep]], len(pairs)
 
 
 def ur5_paths(n, seed):
@@ -110,18 +114,18 @@ def ur5_paths(n, seed):
 
 def measure(args) -> dict:
     out: dict = {"rows": []}
-    scene, checker, edges = bin_edges(1000, 100, args.edges, args.seed)
+    scene, checker, edges, n_full = bin_edges(1000, 100, args.edges, args.seed)
+    out["rows"].append(_figures("bin 1000/100 edges, cold ends", checker, edges))
     if args.profile:
         profiler = cProfile.Profile()
         profiler.enable()
-    row = _figures(f"bin, first {len(edges)} edges of 1000/100", checker, edges)
+    row = _figures("bin 1000/100 edges, ends known", checker, edges)
     if args.profile:
         profiler.disable()
         text = io.StringIO()
         pstats.Stats(profiler, stream=text).sort_stats("tottime").print_stats(18)
         out["profile"] = text.getvalue()
     out["rows"].append(row)
-    n_full = len(candidate_pairs(np.random.default_rng(0).uniform(size=(1000, 6)), 100))
     out["eager_1000_100_edges"] = n_full
     out["eager_1000_100_s_per_core"] = n_full * row["ms_mean"] / 1e3
     v, k = (int(x) for x in args.build.split("/"))
@@ -138,6 +142,20 @@ def measure(args) -> dict:
     return out
 
 
+def _fastest(runs):
+    """One run's figures with every time the smallest over the runs (the verdicts are equal)."""
+    best = runs[0]
+    for run in runs[1:]:
+        for row, other in zip(best["rows"], run["rows"], strict=True):
+            if other["ms_mean"] < row["ms_mean"]:
+                row.update(other)
+        if run["build"]["edges_s"] < best["build"]["edges_s"]:
+            best["build"] = run["build"]
+        best["eager_1000_100_s_per_core"] = min(best["eager_1000_100_s_per_core"],
+                                                run["eager_1000_100_s_per_core"])
+    return best
+
+
 def _print(label, out):
     print(f"\n=== {label}")
     print(f"{'workload':<34}{'checks':>7}{'pairs':>6}{'free':>6}{'ms med':>9}{'ms mean':>9}"
@@ -147,8 +165,10 @@ def _print(label, out):
               f"{r['ms_mean']:>9.3f}{r['queries_per_check']:>9.1f}{r['us_per_query']:>10.2f}"
               f"{r['configs_per_check']:>9.1f}{r['us_per_config']:>11.1f}  {r['digest']}")
     b = out["build"]
-    print(f"eager 1000/100: {out['eager_1000_100_edges']} edges x bin ms/edge = "
-          f"{out['eager_1000_100_s_per_core']:.1f} s on one core (extrapolated)")
+    print(f"eager 1000/100: {out['eager_1000_100_edges']} edges x ms/edge (ends known) = "
+          f"{out['eager_1000_100_s_per_core']:.1f} s on one core, "
+          f"{out['eager_1000_100_s_per_core'] / 2:.1f} s on two (extrapolated; a vertex's distances "
+          "and radii are computed once per worker)")
     print(f"serial build {b['size']}: {b['edges']} edges, {b['kept']} kept, edges "
           f"{b['edges_s']:.2f} s ({1e3 * b['edges_s'] / max(b['edges'], 1):.2f} ms/edge), "
           f"total {b['total_s']:.2f} s")
@@ -164,18 +184,25 @@ def main(argv=None):
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--profile", action="store_true", help="cProfile the bin workload")
     parser.add_argument("--against", help="another copy of the package, measured first")
+    parser.add_argument("--rounds", type=int, default=2, help="alternations with --against")
     parser.add_argument("--json", action="store_true", help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
-    if args.against:
+    if args.json:
+        print(json.dumps(measure(args)))
+        return
+    if args.against:  # alternate the two copies, each in a child process; keep each's fastest
         cmd = [sys.executable, __file__, "--json", "--edges", str(args.edges), "--paths",
                str(args.paths), "--build", args.build, "--seed", str(args.seed)]
-        env = dict(os.environ, PYTHONPATH=args.against)
-        other = json.loads(subprocess.run(cmd, env=env, check=True, capture_output=True,
-                                          text=True).stdout)
-    out = measure(args)
-    if args.json:
-        print(json.dumps(out))
-        return
+        runs: dict[str, list[dict]] = {"other": [], "this": []}
+        for _ in range(args.rounds):
+            for key, path in (("other", args.against), ("this", os.path.dirname(os.path.dirname(
+                    os.path.abspath(__file__))))):
+                env = dict(os.environ, PYTHONPATH=path)
+                runs[key].append(json.loads(subprocess.run(
+                    cmd, env=env, check=True, capture_output=True, text=True).stdout))
+        other, out = (_fastest(runs[k]) for k in ("other", "this"))
+    else:
+        out = measure(args)
     if args.against:
         _print(f"against {args.against}", other)
     _print("this copy", out)

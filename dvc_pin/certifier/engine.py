@@ -253,6 +253,7 @@ def certify(
     # clearances at both ends, depth. (Hot loop: plain locals, no per-piece closures,
     # and no masking when every channel stays open.)
     count_nonzero = np.count_nonzero
+    min_reduce = np.minimum.reduce
     asarray = np.asarray
     stack = [(0.0, 1.0, q_a, q_b, pay_a, pay_b, channels, d_a, d_b, 0)]
     pop = stack.pop
@@ -264,22 +265,24 @@ def certify(
         ell = asarray(bound(qa, pa, qb, pb, chans), dtype=float)
         n_chans = chans.size
         evaluations += n_chans
-        room = da + db
+        slack = da + db
         if two_t:
-            room -= two_t
-        slack = room - ell
-        open_mask = ~(slack > 0.0)
-        n_open = count_nonzero(open_mask)
+            slack -= two_t
+        slack -= ell
+        closed = slack > 0.0
+        n_open = n_chans - count_nonzero(closed)
         # Clearance lower bound of the channels Eq. (1) closes here: (d_a + d_b - ℓ)/2.
         if n_open == 0:
-            low = 0.5 * float(slack.min()) + threshold
+            low = 0.5 * float(min_reduce(slack)) + threshold
             if low < lower_bound:
                 lower_bound = low
         elif n_open != n_chans:
-            low = 0.5 * float(slack[~open_mask].min()) + threshold
+            low = 0.5 * float(min_reduce(slack[closed])) + threshold
             if low < lower_bound:
                 lower_bound = low
+        open_mask = None
         if n_open and extra_test is not None:
+            open_mask = ~closed
             idx = np.flatnonzero(open_mask)
             closed = np.asarray(extra_test(qa, pa, qb, pb, chans[idx], threshold), dtype=bool)
             second_tests += idx.size
@@ -296,6 +299,8 @@ def certify(
         if n_open == 0:
             continue
         if n_open != n_chans:
+            if open_mask is None:
+                open_mask = ~closed
             chans = chans[open_mask]
             da = da[open_mask]
             db = db[open_mask]

@@ -39,6 +39,10 @@ if TYPE_CHECKING:
 
 __all__ = ["PROVIDERS", "ExactProvider", "IndependentProvider", "TightProvider"]
 
+# looked up once: the hot path runs them per piece
+_count_nonzero = np.count_nonzero
+_maximum, _minimum, _subtract = np.maximum, np.minimum, np.subtract
+
 
 class IndependentProvider(CollisionProvider):
     """``bound="independent"``: ℓ is the config-independent bound ``Σ_j |Δq_j| r_j``."""
@@ -83,10 +87,10 @@ class TightProvider(CollisionProvider):
         super().__init__(checker, data, geometry_data)
         travel = self.travel
         self._r_independent = travel.bounds.r_independent
-        self._flat_mask1, self._flat_mask2 = travel.flat_mask_1, travel.flat_mask_2
+        self._flat_mask12 = travel.flat_mask_12
         self._flat_joint = travel.flat_joint
         self._prismatic, self._any_prismatic = travel.prismatic, travel.any_prismatic
-        self._root_slope = self._root_flat1 = self._root_flat2 = np.zeros(0)
+        self._root_slope = self._root_flat = np.zeros(0)
         self._ends: tuple[np.ndarray, np.ndarray] | None = None  # D at the segment's ends
         self._lines: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
         self._slopes: dict[float, tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]] = {}
@@ -100,10 +104,8 @@ class TightProvider(CollisionProvider):
         if self.n_channels:
             steps = self._root_steps
             self._root_slope = self.bounds.slope_matrix @ steps
-            tiled = steps[:, None][self._flat_joint]
-            self._root_flat1 = self._flat_mask1 * tiled  # (G n, pairs)
-            if self._has_self:
-                self._root_flat2 = self._flat_mask2 * tiled
+            # (G n, pairs), both directions side by side for self pairs: (G n, 2 pairs)
+            self._root_flat = self._flat_mask12 * steps[self._flat_joint][:, None]
 
     def bound(self, q_a, payload_a: Sample, q_b, payload_b: Sample, channels: np.ndarray) -> np.ndarray:
         """ℓ of each of ``channels`` on ``[q_a, q_b]`` (see the module)."""
@@ -111,7 +113,7 @@ class TightProvider(CollisionProvider):
             w = payload_b.s - payload_a.s
             ell = self._root_ell[channels] * w
             need = self._in_need(ell, payload_a, payload_b, channels)
-            if not np.count_nonzero(need):
+            if not _count_nonzero(need):
                 return ell
             return self._tight_on_piece(payload_a, payload_b, w, channels, need, ell)
         return self._bound_from_configurations(q_a, payload_a, q_b, payload_b, channels)
@@ -141,23 +143,25 @@ class TightProvider(CollisionProvider):
             slopes = self._slopes[w] = (t, -t, t * t, 4.0 * t)
         t, neg_t, t2, t4 = slopes
         h = E_b - E_a
-        np.maximum(h, neg_t, out=h)
-        np.minimum(h, t, out=h)
+        _maximum(h, neg_t, out=h)
+        _minimum(h, t, out=h)
         h *= h
-        np.subtract(t2, h, out=h)
+        _subtract(t2, h, out=h)
         h /= t4
         radius = E_a + E_b
         radius *= 0.5
         radius += h
-        np.minimum(radius, self._r_independent, out=radius)
+        _minimum(radius, self._r_independent, out=radius)
         if self._any_prismatic:
             radius[:, self._prismatic] = 1.0
-        radius = radius.ravel()
-        tight = (radius @ self._root_flat1)[channels]
+        both = radius.ravel() @ self._root_flat  # every pair's sum (both directions for self pairs)
         if self._has_self:
-            np.minimum(tight, (radius @ self._root_flat2)[channels], out=tight)
+            n = self.n_channels
+            tight = _minimum(both[:n], both[n:])[channels]
+        else:
+            tight = both[channels]
         tight *= w
-        np.minimum(ell, tight, out=ell, where=need)
+        _minimum(ell, tight, out=ell, where=need)
         return ell
 
     # -------------------------------------------------------------- envelope

@@ -89,9 +89,11 @@ def configure_collision_requests(geometry_data: pin.GeometryData) -> None:
         request.gjk_convergence_criterion_type = coal.GJKConvergenceCriterionType.Absolute
         request.gjk_tolerance = GJK_GAP
         request.gjk_initial_guess = coal.GJKInitialGuess.DefaultGuess
-        with warnings.catch_warnings():  # deprecated switches: the bound is always computed
+        # coal 3 always computes the distance lower bound (its switch is deprecated, not
+        # set). Pinocchio turns on the deprecated cached-guess switch, which coal still
+        # honours over ``gjk_initial_guess``: it is turned off, as for the distances.
+        with warnings.catch_warnings():
             warnings.simplefilter("ignore", DeprecationWarning)
-            request.enable_distance_lower_bound = True
             request.enable_cached_gjk_guess = False
 
 

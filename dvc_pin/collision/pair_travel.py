@@ -46,6 +46,8 @@ class PairTravel:
         flat_mask_1: ``(G n, pairs)``: column ``c`` is pair ``c``'s first direction's
             joint mask, placed at its geometry's ``n`` radii of a raveled ``(G, n)`` ``D``.
         flat_mask_2: the same for the second direction.
+        flat_mask_12: ``(G n, 2 pairs)`` both side by side when ``has_self`` (one product
+            gives both directions' sums), else ``flat_mask_1``.
         flat_joint: ``(G n,)`` the joint column of each raveled entry.
         prismatic: ``(n,)`` True for a prismatic joint (its radius column is 1).
         any_prismatic: ``prismatic.any()``.
@@ -97,6 +99,10 @@ class PairTravel:
             flat[i, g * n:(g + 1) * n] = bounds.dir_mask[i]
         self.flat_mask_1 = np.ascontiguousarray(flat[self._dir1].T)
         self.flat_mask_2 = np.ascontiguousarray(flat[self._dir2].T)
+        self.flat_mask_12 = (
+            np.ascontiguousarray(np.concatenate([self.flat_mask_1, self.flat_mask_2], axis=1))
+            if self.has_self else self.flat_mask_1
+        )
         self.flat_joint = np.tile(np.arange(n), G)
         self.prismatic = ~bounds.revolute
         self.any_prismatic = bool(self.prismatic.any())

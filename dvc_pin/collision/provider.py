@@ -73,7 +73,7 @@ class CollisionProvider(Provider):
     """
 
     def __init__(self, checker: CollisionChecker, data: pin.Data, geometry_data: pin.GeometryData):
-        self.n_channels = n = checker.n_channels
+        self.n_channels = checker.n_channels
         self.pair_names = checker.pair_names
         self.model = checker.model
         self.geometry_model = checker.geometry_model
@@ -88,8 +88,8 @@ class CollisionProvider(Provider):
         self._distances_at = checker.pair_distances.at
         self._cache = cache = checker.endpoint_cache
         self._cache_get = cache.get
-        self._all_channels = np.arange(n)
-        self._nan_distances = np.full(n, np.nan)
+        self._all_channels = checker._all_channels  # read only
+        self._nan_distances = checker._nan_distances  # read only: copied before a write
         self.distance_queries = 0
         self.distances_remembered = 0
         self._begun = False
