@@ -34,6 +34,7 @@ pools, threads and serial runs all give the same numbers).
 
 from __future__ import annotations
 
+import threading
 import warnings
 from collections.abc import Sequence
 
@@ -48,6 +49,7 @@ __all__ = [
     "PairDistances",
     "configure_requests",
     "new_geometry_data",
+    "no_cached_guess",
     "shape_kind",
 ]
 
@@ -81,9 +83,24 @@ def configure_requests(geometry_data: pin.GeometryData) -> None:
         # No warm start from the pair's previous query: a distance then depends on the
         # configuration only.
         request.gjk_initial_guess = coal.GJKInitialGuess.DefaultGuess
-        with warnings.catch_warnings():  # the switch pinocchio sets is the deprecated one
-            warnings.simplefilter("ignore", DeprecationWarning)
-            request.enable_cached_gjk_guess = False
+        no_cached_guess(request)
+
+
+_WARNINGS_LOCK = threading.Lock()
+
+
+def no_cached_guess(request) -> None:
+    """Turn off a coal request's deprecated cached-guess switch, which Pinocchio turns on.
+
+    coal 3 still honours it over ``gjk_initial_guess`` (a warm start from the pair's
+    previous query), so it must be off; its setter warns that it is deprecated. The
+    warning is silenced under a lock: ``warnings.catch_warnings`` swaps process-wide
+    filters, and two threads making their scratch data at once would otherwise restore
+    each other's filters mid-way (and let the warning through).
+    """
+    with _WARNINGS_LOCK, warnings.catch_warnings():
+        warnings.simplefilter("ignore", DeprecationWarning)
+        request.enable_cached_gjk_guess = False
 
 
 def new_geometry_data(geometry_model: pin.GeometryModel) -> pin.GeometryData:

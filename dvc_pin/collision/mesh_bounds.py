@@ -42,14 +42,20 @@ poses of two robots.
 from __future__ import annotations
 
 import threading
-import warnings
 from collections.abc import Sequence
 
 import coal
 import numpy as np
 import pinocchio as pin
 
-from dvc_pin.collision.distances import GJK_GAP, ROUNDING, SQRT_GJK_GAP, PairDistances, new_geometry_data
+from dvc_pin.collision.distances import (
+    GJK_GAP,
+    ROUNDING,
+    SQRT_GJK_GAP,
+    PairDistances,
+    new_geometry_data,
+    no_cached_guess,
+)
 from dvc_pin.errors import BadParameterError
 from dvc_pin.shapes import spans_3d
 
@@ -64,6 +70,8 @@ __all__ = [
     "geometry_option",
     "with_hulls",
 ]
+
+_min_reduce = np.minimum.reduce  # (no wrapper on the hot path)
 
 REFINE_BELOW = 0.005  # [m] a hull bound at or below padding + this asks for the mesh bounds
 EXACT_BELOW = 0.001  # [m] a mesh collision bound at or below padding + this asks for the exact distance
@@ -89,12 +97,9 @@ def configure_collision_requests(geometry_data: pin.GeometryData) -> None:
         request.gjk_convergence_criterion_type = coal.GJKConvergenceCriterionType.Absolute
         request.gjk_tolerance = GJK_GAP
         request.gjk_initial_guess = coal.GJKInitialGuess.DefaultGuess
-        # coal 3 always computes the distance lower bound (its switch is deprecated, not
-        # set). Pinocchio turns on the deprecated cached-guess switch, which coal still
-        # honours over ``gjk_initial_guess``: it is turned off, as for the distances.
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", DeprecationWarning)
-            request.enable_cached_gjk_guess = False
+        # coal 3 always computes the distance lower bound (its switch is deprecated and
+        # left alone); the cached-guess switch Pinocchio turns on is turned off.
+        no_cached_guess(request)
 
 
 GEOMETRIES = ("mesh", "hull")
@@ -220,7 +225,7 @@ class MeshCascade:
         ])
         counts = scratch.counts
         counts[0] += len(d)
-        if not d.size or d.min() > self.refine_below:
+        if not d.size or _min_reduce(d) > self.refine_below:
             return d
         low = np.flatnonzero((d <= self.refine_below) & self.is_mesh[channels])
         if low.size:
