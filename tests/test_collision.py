@@ -459,12 +459,16 @@ def test_provider_used_directly_on_another_segment_stays_sound():
     assert not np.isfinite(sample.s)
 
 
+@pytest.mark.parametrize("engine_path", [False, True])
 @pytest.mark.parametrize("name", ["irb6600", "ur5"])
-def test_tight_envelope_bounds_exceed_measured_travel_on_pieces(name):
+def test_tight_envelope_bounds_exceed_measured_travel_on_pieces(name, engine_path):
     """bound="tight" on dyadic pieces of a checked segment (radii carried from its two ends).
 
     For an obstacle pair ℓ must exceed the geometry's travel; for a self pair ℓ is the
-    smaller of the two directions' bounds, so it must exceed the smaller travel.
+    smaller of the two directions' bounds, so it must exceed the smaller travel. On the
+    engine's path (samples placed by their parameter ``s``: both directions of every pair
+    in one product over the envelope) ℓ is also the reference segment bound of
+    :class:`~dvc_pin.collision.pair_travel.PairTravel` fed the same envelope.
     """
     robot = load_robot(name)
     checker = CollisionChecker(robot, _far_obstacle_scene(robot), self_collision=True, try_tight=0.0)
@@ -484,13 +488,17 @@ def test_tight_envelope_bounds_exceed_measured_travel_on_pieces(name):
         provider.begin_segment(q_a, q_b)
         s0, s1 = dyadic_piece(rng, 5)
         qa, qb = q_a + s0 * (q_b - q_a), q_a + s1 * (q_b - q_a)
-        _, pa = provider.evaluate(qa, channels)
-        _, pb = provider.evaluate(qb, channels)
+        _, pa = provider.evaluate(qa, channels, s0 if engine_path else None)
+        _, pb = provider.evaluate(qb, channels, s1 if engine_path else None)
         pa.distances[:] = pb.distances[:] = 1e-12  # every pair "in need": tight everywhere
         ell = provider.bound(qa, pa, qb, pb, channels)
         steps = np.abs(qb - qa)[checker.bounds.idx_q]
         ell_ind = checker.pair_travel.independent_bound(steps, channels)
         tightened += int(np.sum(ell < ell_ind - 1e-9))
+        if engine_path:
+            assert pa.envelope is not None and pb.envelope is not None
+            reference = checker.pair_travel.segment_bound(pa.envelope, pb.envelope, steps, channels)
+            np.testing.assert_allclose(ell, np.minimum(ell_ind, reference), rtol=1e-9, atol=1e-12)
         traj = []
         for s in np.linspace(0, 1, 41):
             pin.forwardKinematics(model, data, qa + s * (qb - qa))
