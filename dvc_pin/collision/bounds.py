@@ -90,7 +90,8 @@ class TightProvider(CollisionProvider):
         self._flat_mask12 = travel.flat_mask_12
         self._flat_joint = travel.flat_joint
         self._prismatic, self._any_prismatic = travel.prismatic, travel.any_prismatic
-        self._root_slope = self._root_flat = np.zeros(0)
+        self._root_slope = np.zeros(0)
+        self._root_flat: np.ndarray | None = None  # the segment's masks times |Δq|, when needed
         self._ends: tuple[np.ndarray, np.ndarray] | None = None  # D at the segment's ends
         self._lines: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
         self._slopes: dict[float, tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]] = {}
@@ -104,8 +105,7 @@ class TightProvider(CollisionProvider):
         if self.n_channels:
             steps = self._root_steps
             self._root_slope = self.bounds.slope_matrix @ steps
-            # (G n, pairs), both directions side by side for self pairs: (G n, 2 pairs)
-            self._root_flat = self._flat_mask12 * steps[self._flat_joint][:, None]
+        self._root_flat = None  # made by the first piece that needs the segment bound
 
     def bound(self, q_a, payload_a: Sample, q_b, payload_b: Sample, channels: np.ndarray) -> np.ndarray:
         """ℓ of each of ``channels`` on ``[q_a, q_b]`` (see the module)."""
@@ -154,7 +154,10 @@ class TightProvider(CollisionProvider):
         _minimum(radius, self._r_independent, out=radius)
         if self._any_prismatic:
             radius[:, self._prismatic] = 1.0
-        both = radius.ravel() @ self._root_flat  # every pair's sum (both directions for self pairs)
+        flat = self._root_flat
+        if flat is None:  # (G n, pairs), both directions side by side for self pairs: (G n, 2 pairs)
+            flat = self._root_flat = self._flat_mask12 * self._root_steps[self._flat_joint][:, None]
+        both = radius.ravel() @ flat  # every pair's sum (both directions for self pairs)
         if self._has_self:
             n = self.n_channels
             tight = _minimum(both[:n], both[n:])[channels]

@@ -245,6 +245,7 @@ class CollisionChecker:
         self.endpoint_cache = EndpointCache(CACHE_SIZE)
         self._all_channels = np.arange(self.n_channels)
         self._all_channels.flags.writeable = False
+        self._all_list = self._all_channels.tolist()
         self._nan_distances = np.full(self.n_channels, np.nan)
         self._nan_distances.flags.writeable = False
         self._local = threading.local()

@@ -89,6 +89,7 @@ class CollisionProvider(Provider):
         self._cache = cache = checker.endpoint_cache
         self._cache_get = cache.get
         self._all_channels = checker._all_channels  # read only
+        self._all_list = checker._all_list
         self._nan_distances = checker._nan_distances  # read only: copied before a write
         self.distance_queries = 0
         self.distances_remembered = 0
@@ -133,7 +134,7 @@ class CollisionProvider(Provider):
         they still count in :attr:`distance_queries`.
         """
         n_all = self.n_channels
-        full = len(channels) == n_all and np.array_equal(channels, self._all_channels)
+        full = len(channels) == n_all and channels.tolist() == self._all_list
         key = q.tobytes() if full else b""
         entry = self._cache_get(key) if full else None
         if entry is not None:
