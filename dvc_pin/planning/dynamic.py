@@ -42,6 +42,10 @@ __all__ = ["commit_vertices", "grow", "spread"]
 
 START, GOAL = -1, -2
 _DRAWS_PER_VERTEX = 30  # candidates drawn per vertex wanted
+STEER_PAIRS = 4  # pairs steered per round (and the start and goal in round 0)
+STEER_STEP = 0.15  # [rad] spacing of a steered chain's waypoints
+STEER_NEIGHBOURS = 8  # seeing vertices a steered waypoint is joined to besides its chain
+_STEER_POOL = 400  # vertices reached from each end the closest pairs are looked for among
 
 
 def spread(dynamic_spread: float, round_: int) -> float:
@@ -54,8 +58,110 @@ def _edge_data(q_a: np.ndarray, q_b: np.ndarray) -> dict[str, object]:
             "distance_queries": 0, "clearance_lower_bound": float("nan")}
 
 
-def grow(query: Query, rng: np.random.Generator, round_: int, deadline: float) -> int:
-    """Add up to ``dynamic_samples`` seeing, collision-free vertices to the query; how many were added."""
+def grow(query: Query, rng: np.random.Generator, round_: int, deadline: float,
+         reach: tuple[np.ndarray, np.ndarray] | None = None) -> int:
+    """Add seeing, collision-free vertices to the query; how many were added.
+
+    First the steered chains of :func:`steer_between` (when ``reach``, the vertex ids the
+    start and the goal reach, is given), then up to ``dynamic_samples`` drawn vertices.
+    """
+    added = steer_between(query, reach, round_, deadline) if reach is not None else 0
+    return added + _draw(query, rng, round_, deadline)
+
+
+def steer_between(query: Query, reach: tuple[np.ndarray, np.ndarray], round_: int, deadline: float) -> int:
+    """Steered chains (:func:`~dvc_pin.planning.steer.steer`) between what the start and the goal reach.
+
+    The pairs steered: in round 0 the start and the goal themselves; then, each round,
+    the :data:`STEER_PAIRS` closest pairs in joint space ``(x, y)``, ``x`` reached from the
+    start and ``y`` from the goal, not steered before (the gap a path needs bridged, and
+    the place the roadmap's straight edges failed to). A chain's waypoints that see the
+    target and are collision-free become the query's vertices, joined to the waypoint
+    before and after them (and the chain's ends) and to their :data:`STEER_NEIGHBOURS`
+    nearest seeing vertices; a waypoint that fails cuts the chain. Their edges are
+    certified on first use like every other.
+    """
+    from dvc_pin.planning.steer import steer
+
+    from_start, from_goal = (np.asarray(r, dtype=np.int64) for r in reach)
+    if len(from_start) == 0 or len(from_goal) == 0:
+        return 0
+    pairs: list[tuple[int, int]] = [(START, GOAL)] if round_ == 0 else []
+    X, Y = from_start[:_STEER_POOL], from_goal[:_STEER_POOL]  # nearest to their end first
+    qx = np.array([query._q(int(x)) for x in X])
+    qy = np.array([query._q(int(y)) for y in Y])
+    d = np.linalg.norm(qx[:, None, :] - qy[None, :, :], axis=2)
+    for flat in np.argsort(d, axis=None, kind="stable"):
+        if len(pairs) >= STEER_PAIRS + (round_ == 0):
+            break
+        pair = (int(X[flat // len(Y)]), int(Y[flat % len(Y)]))
+        if pair not in query.steered:
+            pairs.append(pair)
+    added = 0
+    for x, y in pairs:
+        if time.perf_counter() >= deadline:
+            break
+        query.steered.add((x, y))
+        for chain in steer(query.visibility_checker, query._q(x), query._q(y), query.target, STEER_STEP):
+            added += _add_chain(query, x, y, chain, deadline)
+    return added
+
+
+def _add_chain(query: Query, x: int, y: int, chain: np.ndarray, deadline: float) -> int:
+    """Add a steered chain's inner waypoints (see :func:`steer_between`); how many."""
+    ends = {0: x, len(chain) - 1: y}
+    sees = seeing_mask(query.visibility_checker, chain, query.target)
+    checker = query.roadmap.collision_checker
+    previous: int | None = None
+    added = 0
+    for i, q in enumerate(chain):
+        if i in ends and np.array_equal(q, query._q(ends[i])):
+            current: int | None = ends[i]
+        elif time.perf_counter() < deadline and sees[i] and checker.is_valid(q):
+            current = _add_vertex(query, q, STEER_NEIGHBOURS, join_ends=False)
+            added += 1
+        else:
+            current = None  # the chain is cut here
+        if previous is not None and current is not None:
+            _join(query, previous, current)
+        previous = current
+    return added
+
+
+def _join(query: Query, a: int, b: int) -> None:
+    data = _edge_data(query._q(a), query._q(b))
+    if a < 0 or b < 0:
+        end, other = (a, b) if a < 0 else (b, a)
+        if other >= 0:
+            query._overlay.join(end, other, data)
+    else:
+        query._overlay.add_edge(a, b, data)
+
+
+def _add_vertex(query: Query, q: np.ndarray, k: int, join_ends: bool) -> int:
+    """Add ``q`` to the query, joined to its ``k`` nearest seeing vertices (and to start and goal)."""
+    n = query.n_base
+    cache = query.roadmap.visibility_cache
+    key = cache.key(query.visibility_checker, query.target)
+    mask = cache.mask(key, lambda start: seeing_mask(query.visibility_checker,
+                                                     query.roadmap.vertices[start:n], query.target), n)
+    new_id = n + len(query.extra_vertices)
+    others = [*np.flatnonzero(mask).tolist(), *query.extra_vertices]
+    query.extra_vertices[new_id] = q
+    if others:
+        points = np.array([query._q(u) for u in others])
+        _, idx = cKDTree(points).query(q, k=min(k, len(others)))
+        for i in np.atleast_1d(idx):
+            u = others[int(i)]
+            query._overlay.add_edge(new_id, u, _edge_data(q, query._q(u)))
+    if join_ends:
+        for end in (START, GOAL):
+            query._overlay.join(end, new_id, _edge_data(q, query._q(end)))
+    return new_id
+
+
+def _draw(query: Query, rng: np.random.Generator, round_: int, deadline: float) -> int:
+    """Add up to ``dynamic_samples`` drawn seeing, collision-free vertices; how many were added."""
     opts = query.options
     robot = query.roadmap.robot
     q_s, q_g = query.q_start, query.q_goal
@@ -75,27 +181,8 @@ def grow(query: Query, rng: np.random.Generator, round_: int, deadline: float) -
             break
         if checker.is_valid(q):
             kept.append(q)
-    if not kept:
-        return 0
-    n = query.n_base
-    cache = query.roadmap.visibility_cache
-    key = cache.key(query.visibility_checker, query.target)
-    mask = cache.mask(key, lambda start: seeing_mask(query.visibility_checker,
-                                                     query.roadmap.vertices[start:n], query.target), n)
-    seeing = np.flatnonzero(mask)
     for q in kept:
-        new_id = n + len(query.extra_vertices)
-        others = [*seeing.tolist(), *query.extra_vertices]
-        query.extra_vertices[new_id] = q
-        k = int(query.k_connect)
-        if others:
-            points = np.array([query._q(u) for u in others])
-            _, idx = cKDTree(points).query(q, k=min(k, len(others)))
-            for i in np.atleast_1d(idx):
-                u = others[int(i)]
-                query._overlay.add_edge(new_id, u, _edge_data(q, query._q(u)))
-        for end in (START, GOAL):
-            query._overlay.join(end, new_id, _edge_data(q, query._q(end)))
+        _add_vertex(query, q, int(query.k_connect), join_ends=True)
     return len(kept)
 
 

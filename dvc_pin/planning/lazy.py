@@ -192,7 +192,8 @@ def lazy_search(query: Query, t0: float) -> PlanResult:
                                               f"{opts.max_expansions} ran out after {query._calls} A* calls"))
             if opts.dynamic and rounds < opts.dynamic_rounds and opts.dynamic_samples > 0:
                 t = time.perf_counter()
-                grow(query, rng, rounds, deadline)
+                reach = (arrays.reachable(START, query.rejected), arrays.reachable(GOAL, query.rejected))
+                grow(query, rng, rounds, deadline, reach)
                 query.timings["dynamic"] = query.timings.get("dynamic", 0.0) + time.perf_counter() - t
                 rounds += 1
                 continue
@@ -246,7 +247,8 @@ def _sweep(query: Query, arrays: SubgraphArrays, passed: np.ndarray) -> np.ndarr
     i, j = arrays.edges()
     a, b = arrays.nodes[i], arrays.nodes[j]
     codes = (np.minimum(a, b) + 2) * 2**32 + (np.maximum(a, b) + 2)
-    new = ~np.isin(codes, passed)
+    n = query.n_base
+    new = ~np.isin(codes, passed) & ((np.minimum(a, b) < 0) | (np.maximum(a, b) >= n))
     positions = np.unique(np.concatenate([i[new], j[new]]))
     coords = np.zeros((len(arrays.nodes), query.roadmap.robot.nq))
     for p in positions.tolist():
@@ -282,15 +284,23 @@ def _connect(query: Query, seeing: np.ndarray) -> None:
 def _subgraph(query: Query, mask: np.ndarray) -> SubgraphArrays:
     """The seeing subgraph with the query's ends and added vertices, as arrays.
 
-    The roadmap's edges between seeing vertices (one array selection), then the edges of
-    the start, the goal and the vertices dynamic sampling added (the overlay's).
+    The roadmap's edges between seeing vertices (one array selection) that pass the
+    inner-point test (:class:`~dvc_pin.planning.edge_poses.EdgePoses`: the others would be
+    refused by the checker), then the edges of the start, the goal and the vertices
+    dynamic sampling added (the overlay's).
     """
     from dvc_pin.planning.graph import weighted_edges
 
-    u, v, w = weighted_edges(query.roadmap.graph)
+    roadmap = query.roadmap
+    u, v, w = weighted_edges(roadmap.graph)
     n = len(mask)
     base = (u < n) & (v < n)
     base[base] = mask[u[base]] & mask[v[base]]
+    t = time.perf_counter()
+    rows = np.flatnonzero(base)  # the inner-point test on all of them at once (kept poses, no FK)
+    sees = roadmap.edge_poses.sees(query.visibility_checker, roadmap.vertices, u, v, rows, query.target)
+    base[rows[~sees]] = False
+    query.timings["prefilter"] = query.timings.get("prefilter", 0.0) + time.perf_counter() - t
     rows = [(a, b, data["weight"]) for a in (START, GOAL) for b, data in query._overlay.neighbours(a)]
     rows += [(a, b, data["weight"]) for a, nbrs in query._overlay.extra.items() for b, data in nbrs.items()]
     more = np.array(rows, dtype=float).reshape(-1, 3)

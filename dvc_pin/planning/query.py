@@ -216,6 +216,7 @@ class Query:
         self.cache_hits = 0  # visibility verdicts read from the roadmap's cache (lazy)
         self.n_base = len(roadmap.vertices)  # ids >= n_base: vertices this query added
         self.extra_vertices: dict[int, np.ndarray] = {}  # dynamic sampling's, by id >= n_base
+        self.steered: set[tuple[int, int]] = set()  # pairs dynamic sampling steered between
 
     @property
     def lazy_verdicts(self) -> dict[EdgeKey, SegmentCollision]:

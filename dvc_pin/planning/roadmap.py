@@ -41,6 +41,7 @@ from scipy.spatial import cKDTree
 from dvc_pin.errors import RoadmapFileError
 from dvc_pin.planning import storage
 from dvc_pin.planning.arguments import BuildArguments, check_load_arguments, check_save_path
+from dvc_pin.planning.edge_poses import EdgePoses
 from dvc_pin.planning.graph import (
     candidate_pairs,
     edge_graph,
@@ -137,6 +138,7 @@ class Roadmap:
         self._tree = cKDTree(vertices) if len(vertices) else None
         self._locks = RoadmapLocks()
         self.visibility_cache = VerdictCache()  # visibility verdicts per target and camera
+        self.edge_poses = EdgePoses()  # camera poses at the edges' inner points, on first use
 
     def __repr__(self) -> str:
         scene = self.scene.name if self.scene is not None else "?"

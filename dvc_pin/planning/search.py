@@ -241,6 +241,11 @@ def astar(
     return None, expansions
 
 
+def _codes(lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+    """One int64 per edge ``(lo, hi)`` (ids ``>= -2``, below ``2³⁰``): ``(lo + 2) · 2³² + hi + 2``."""
+    return (np.asarray(lo, np.int64) + 2) * 2**32 + (np.asarray(hi, np.int64) + 2)
+
+
 class SubgraphArrays:
     """A subgraph as arrays for scipy's Dijkstra: ``nodes`` and each undirected edge once.
 
@@ -275,12 +280,33 @@ class SubgraphArrays:
         indptr = np.searchsorted(self._rows, np.arange(n + 1))
         self._graph = csr_matrix((self._weights.copy(), self._cols.copy(), indptr), shape=(n, n))
         a, b = self.nodes[self._rows], self.nodes[self._cols]
-        lo_id, hi_id = np.minimum(a, b).tolist(), np.maximum(a, b).tolist()
-        self._position = {(x, y): p for p, (x, y) in enumerate(zip(lo_id, hi_id, strict=True))}
+        codes = _codes(np.minimum(a, b), np.maximum(a, b))  # edge p's code, for the rejected ones
+        self._order = np.argsort(codes, kind="stable")
+        self._sorted_codes = codes[self._order]
 
     def edges(self) -> tuple[np.ndarray, np.ndarray]:
         """The edges' ends ``(i, j)`` as positions in ``nodes``, each undirected edge once."""
         return self._rows, self._cols
+
+    def reachable(self, source: int, rejected: Iterable[tuple[int, int]]) -> np.ndarray:
+        """The vertex ids reachable from ``source`` by edges not ``rejected`` (``source`` first)."""
+        if source not in self.index:
+            return np.empty(0, dtype=np.int64)
+        self._hide(rejected)
+        dist = dijkstra(self._graph, directed=False, indices=self.index[source])
+        order = np.argsort(dist, kind="stable")
+        return self.nodes[order[np.isfinite(dist[order])]]
+
+    def _hide(self, rejected: Iterable[tuple[int, int]]) -> None:
+        """Give the ``rejected`` edges an infinite weight (Dijkstra never relaxes them), the rest theirs."""
+        data = self._graph.data
+        data[:] = self._weights
+        keys = np.array(list(rejected), dtype=np.int64).reshape(-1, 2)
+        if len(keys) and len(self._sorted_codes):
+            codes = _codes(keys[:, 0], keys[:, 1])
+            at = np.minimum(np.searchsorted(self._sorted_codes, codes), len(self._sorted_codes) - 1)
+            hit = self._sorted_codes[at] == codes
+            data[self._order[at[hit]]] = np.inf
 
     def shortest_path(self, source: int, goal: int,
                       rejected: Iterable[tuple[int, int]]) -> tuple[list[int] | None, int]:
@@ -293,12 +319,7 @@ class SubgraphArrays:
         """
         if source not in self.index or goal not in self.index:
             return None, 0
-        data = self._graph.data
-        data[:] = self._weights
-        for k in rejected:  # an infinite weight: Dijkstra never relaxes the edge
-            p = self._position.get(k)
-            if p is not None:
-                data[p] = np.inf
+        self._hide(rejected)
         graph = self._graph
         dist, pred = dijkstra(graph, directed=False, indices=self.index[source], return_predecessors=True)
         g = self.index[goal]
