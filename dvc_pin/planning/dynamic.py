@@ -84,8 +84,9 @@ def steer_between(query: Query, reach: tuple[np.ndarray, np.ndarray], round_: in
     from dvc_pin.planning.steer import steer
 
     from_start, from_goal = (np.asarray(r, dtype=np.int64) for r in reach)
-    if len(from_start) == 0 or len(from_goal) == 0:
-        return 0
+    checker = query.visibility_checker
+    if len(from_start) == 0 or len(from_goal) == 0 or not hasattr(checker, "chain"):
+        return 0  # nothing to steer between, or a checker without batched FK and Jacobians
     pairs: list[tuple[int, int]] = [(START, GOAL)] if round_ == 0 else []
     X, Y = from_start[:_STEER_POOL], from_goal[:_STEER_POOL]  # nearest to their end first
     qx = np.array([query._q(int(x)) for x in X])

@@ -73,6 +73,8 @@ class LazyOptions:
         dynamic_rounds: rounds of dynamic sampling at most.
         dynamic_spread: standard deviation of the joint perturbation of round 2 [rad];
             round ``r`` uses ``2^(r − 2)`` times it (:func:`~dvc_pin.planning.dynamic.spread`).
+        steer: begin each round of dynamic sampling with steered chains between what the
+            start and the goal reach (:func:`~dvc_pin.planning.dynamic.steer_between`).
         shortcut: straighten the path found (:mod:`~dvc_pin.planning.shortcut`).
         seed: seed of the query's random draws (dynamic sampling).
     """
@@ -83,6 +85,7 @@ class LazyOptions:
     dynamic_samples: int = 24
     dynamic_rounds: int = 6
     dynamic_spread: float = 0.2
+    steer: bool = True
     shortcut: bool = False
     seed: int = 0
 
@@ -192,7 +195,9 @@ def lazy_search(query: Query, t0: float) -> PlanResult:
                                               f"{opts.max_expansions} ran out after {query._calls} A* calls"))
             if opts.dynamic and rounds < opts.dynamic_rounds and opts.dynamic_samples > 0:
                 t = time.perf_counter()
-                reach = (arrays.reachable(START, query.rejected), arrays.reachable(GOAL, query.rejected))
+                reach = None
+                if opts.steer:
+                    reach = (arrays.reachable(START, query.rejected), arrays.reachable(GOAL, query.rejected))
                 grow(query, rng, rounds, deadline, reach)
                 query.timings["dynamic"] = query.timings.get("dynamic", 0.0) + time.perf_counter() - t
                 rounds += 1

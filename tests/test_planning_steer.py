@@ -1,0 +1,180 @@
+"""Steering in the seeing set and the kept camera poses of edges (planning/steer.py, edge_poses.py).
+
+Oracles independent of the code under test: the target's image by Pinocchio FK and
+Eq. (2)-(3), dense re-checks of returned edges (DENSE + 1 configurations per edge), and
+:func:`~dvc_pin.planning.search.interior_sees` (batched FK per call) for the kept poses.
+"""
+
+from __future__ import annotations
+
+import pickle
+
+import numpy as np
+import pytest
+
+from dvc_pin.planning import Query, Roadmap, SerialExecutor
+from dvc_pin.planning.edge_poses import EDGE_SAMPLES, EdgePoses
+from dvc_pin.planning.graph import weighted_edges
+from dvc_pin.planning.search import interior_sees, seeing_mask
+from dvc_pin.planning.steer import project, steer
+
+DENSE = 2000
+
+
+@pytest.fixture(scope="module")
+def cell():
+    from dvc_pin.camera import PinholeCamera
+    from dvc_pin.collision import CollisionChecker
+    from dvc_pin.scene import load_scene
+    from dvc_pin.visibility import VisibilityChecker
+
+    scene = load_scene("bin_picking")
+    robot = scene.robot
+    return {"scene": scene, "robot": robot, "collision": CollisionChecker(robot, scene),
+            "visibility": VisibilityChecker(robot, PinholeCamera.paper(), frame=scene.camera_frame),
+            "target": np.asarray(scene.targets["pick"], float)}
+
+
+def _image(robot, frame, q, target):
+    """Oracle: the paper camera's pixel of ``target`` at ``q`` (Pinocchio FK), or None behind."""
+    pose = robot.fk(q, frame)
+    X, Y, Z = pose.rotation.T @ (target - pose.translation)
+    return None if Z <= 0 else np.array([-500.0 * X / Z, -500.0 * Y / Z])
+
+
+def _in_image(robot, frame, q, target):
+    p = _image(robot, frame, q, target)
+    return p is not None and abs(p[0]) < 320.0 and abs(p[1]) < 240.0
+
+
+def _seeing_ends(cell, seed, k=2):
+    """``k`` collision-free configurations that see the target, IK from random starts (any branch)."""
+    from dvc_pin.planning.view_sampler import sample_views
+
+    rng = np.random.default_rng(seed)
+    target = cell["target"]
+    found = []
+    while len(found) < k:
+        qs, _ = sample_views(cell["robot"], cell["scene"], rng, 4, region=(target, target))
+        found += [q for q in qs if seeing_mask(cell["visibility"], q[None], target)[0]
+                  and cell["collision"].is_valid(q)]
+    return found[:k]
+
+
+def _assert_dense(cell, result):
+    robot, frame, target = cell["robot"], cell["scene"].camera_frame, cell["target"]
+    assert result.success, result.reason
+    for i in range(result.n_trajectories):
+        q_a, q_b = result.waypoints[i], result.waypoints[i + 1]
+        assert result.edge_visibility[i].visible and result.edge_collision[i].collision_free
+        for s in np.linspace(0.0, 1.0, DENSE + 1):
+            q = q_a + s * (q_b - q_a)
+            assert _in_image(robot, frame, q, target), f"edge {i} loses the target at s={s}"
+            assert cell["collision"].clearance(q)[0] > 0.0, f"edge {i} collides at s={s}"
+
+
+# ------------------------------------------------------------------ projection and steering
+@pytest.mark.parametrize("robot_name", ["irb6600", "ur5"])
+def test_projection_puts_the_target_on_the_asked_ray_within_limits(robot_name, request):
+    from dvc_pin.camera import PinholeCamera
+    from dvc_pin.visibility import VisibilityChecker
+
+    robot = request.getfixturevalue(robot_name)
+    frame = "tool0"
+    vis = VisibilityChecker(robot, PinholeCamera.paper(), frame=frame)
+    rng = np.random.default_rng(3)
+    q0 = rng.uniform(robot.lower, robot.upper, size=(30, robot.nq)) * 0.5
+    target = robot.fk(q0[0], frame).act(np.array([0.1, -0.05, 0.8]))  # seen from q0[0]
+    xy = rng.uniform(-0.4, 0.4, size=(len(q0), 2))
+    rays = np.hstack([xy, np.ones((len(q0), 1))])
+    rays /= np.linalg.norm(rays, axis=1, keepdims=True)
+    q, ok = project(vis, q0, rays, target)
+    assert ok.sum() >= len(q0) // 2
+    assert np.all(q >= robot.lower - 1e-12) and np.all(q <= robot.upper + 1e-12)
+    for row, ray in zip(q[ok], rays[ok], strict=True):
+        pose = robot.fk(row, frame)
+        p = pose.rotation.T @ (target - pose.translation)
+        np.testing.assert_allclose(p / np.linalg.norm(p), ray, atol=2e-3)
+
+
+def test_steered_chains_run_from_end_to_end_and_see_the_target(cell):
+    q_a, q_b = _seeing_ends(cell, seed=11)
+    chains = steer(cell["visibility"], q_a, q_b, cell["target"], 0.15)
+    assert chains
+    np.testing.assert_array_equal(chains[0][0], q_a)
+    np.testing.assert_array_equal(chains[-1][-1], q_b)
+    waypoints = np.vstack(chains)
+    robot, frame = cell["robot"], cell["scene"].camera_frame
+    seen = [_in_image(robot, frame, q, cell["target"]) for q in waypoints]
+    assert np.mean(seen) >= 0.9
+    for chain in chains:  # consecutive waypoints close: the chain is cut where they are not
+        assert np.all(np.linalg.norm(np.diff(chain, axis=0), axis=1) <= 3.0 * 0.15 + 1e-12)
+
+
+# ------------------------------------------------------------------ kept edge poses
+@pytest.mark.parametrize("robot_name", ["irb6600", "panda"])
+def test_kept_edge_poses_give_the_inner_point_test_exactly(robot_name, request):
+    from dvc_pin.camera import PinholeCamera
+    from dvc_pin.visibility import VisibilityChecker
+
+    robot = request.getfixturevalue(robot_name)
+    frame = robot.model.frames[-1].name
+    vis = VisibilityChecker(robot, PinholeCamera.paper(), frame=frame)
+    rng = np.random.default_rng(4)
+    centre = (robot.lower + robot.upper) / 2
+    V = np.clip(centre + rng.normal(0.0, 0.25, size=(40, robot.nq)), robot.lower, robot.upper)
+    u, v = rng.integers(0, 40, 300), rng.integers(0, 40, 300)
+    poses = EdgePoses()
+    for target in (robot.fk(V[0], frame).act(np.array([0.0, 0.0, 1.0])),
+                   robot.fk(V[1], frame).act(np.array([0.2, 0.1, 0.6]))):
+        rows = rng.choice(300, 120, replace=False)
+        got = poses.sees(vis, V, u, v, rows, target)
+        want = interior_sees(vis, V[u[rows]], V[v[rows]], target, EDGE_SAMPLES)
+        np.testing.assert_array_equal(got, want)
+        assert 0 < got.sum() < len(got)
+        all_rows = np.arange(300)  # the kept rows and the new ones together
+        np.testing.assert_array_equal(poses.sees(vis, V, u, v, all_rows, target),
+                                      interior_sees(vis, V[u], V[v], target, EDGE_SAMPLES))
+    grown_u, grown_v = np.concatenate([u, [0, 1]]), np.concatenate([v, [2, 3]])  # appended edges
+    np.testing.assert_array_equal(poses.sees(vis, V, grown_u, grown_v, np.arange(302), target),
+                                  interior_sees(vis, V[grown_u], V[grown_v], target, EDGE_SAMPLES))
+    other_u = u[::-1].copy()  # other arrays: start over, still exact
+    np.testing.assert_array_equal(poses.sees(vis, V, other_u, v, np.arange(300), target),
+                                  interior_sees(vis, V[other_u], V[v], target, EDGE_SAMPLES))
+    assert len(pickle.loads(pickle.dumps(poses))._u) == 0  # a copy starts empty
+
+
+# ------------------------------------------------------------------ a query steering solves
+@pytest.fixture(scope="module")
+def tiny(cell):
+    return Roadmap.build(cell["robot"], cell["scene"], cell["collision"], n_vertices=12,
+                         k_neighbours=4, seed=2, executor=SerialExecutor(), progress=False)
+
+
+def test_steering_turns_a_failure_into_a_success_that_survives_save_load(cell, tiny, tmp_path):
+    q_a, q_b = _seeing_ends(cell, seed=11)  # ends in IK branches the 12 vertices do not cover
+    args = (q_a, q_b, cell["target"], cell["visibility"])
+    roadmap = pickle.loads(pickle.dumps(tiny))
+    before = Query(roadmap, *args, steer=False, max_time=30.0).run()
+    assert not before.success and "no path" in before.reason
+    n0 = len(roadmap.vertices)
+    result = roadmap.plan(*args, max_time=30.0)
+    _assert_dense(cell, result)
+    assert result.dynamic_vertices > 0 and len(roadmap.vertices) == n0 + result.dynamic_vertices
+    loaded = Roadmap.load(roadmap.save(tmp_path / "steered.npz"), cell["robot"], cell["scene"],
+                          collision_checker=cell["collision"])
+    np.testing.assert_array_equal(loaded.vertices, roadmap.vertices)
+    assert sorted(loaded.graph.edges) == sorted(roadmap.graph.edges)
+    u, v, _ = weighted_edges(loaded.graph)
+    assert len(u) == loaded.graph.number_of_edges()
+    again = loaded.plan(*args, dynamic=False)  # the vertices kept serve the same query
+    _assert_dense(cell, again)
+
+
+def test_a_steering_query_respects_its_time_budget_with_a_reason(cell, tiny):
+    q_a, q_b = _seeing_ends(cell, seed=7)
+    roadmap = pickle.loads(pickle.dumps(tiny))
+    for budget in (1e-6, 0.3):  # this pair needs more than 0.3 s (or has no path at all)
+        result = Query(roadmap, q_a, q_b, cell["target"], cell["visibility"], max_time=budget).run()
+        assert not result.success and "max_time" in result.reason
+        assert result.timings["total"] < budget + 1.0
