@@ -24,7 +24,10 @@ and laziness) and loads them on the next run, printing the build figures stored 
 the 1000/100 eager build takes minutes with self-collision on, the queries seconds.
 
 Run: ``python benchmarks/bench_planning.py [--vertices 1000 --neighbours 100 --queries 50]
-[--small] [--lazy] [--workers N] [--cache DIR] [--samplers joints,view] [--verbose]``.
+[--small] [--lazy] [--workers N] [--cache DIR] [--samplers joints,view] [--verbose]
+[--ends work|any] [--schemes paper,restart,lazy] [--diagnose]``. ``--diagnose`` prints, for each
+failing lazy query, its ends' certified links to seeing vertices and the components of
+the seeing subgraph they reach.
 """
 
 from __future__ import annotations
@@ -72,6 +75,50 @@ def seeing_configurations(scene, collision, visibility, target, rng, k=2, tries=
     return None
 
 
+def diagnose(roadmap, visibility, collision, q_a, q_b, target, result, nearest=30):
+    """Why a lazy query failed: its ends' certified links to seeing vertices, and their components.
+
+    Components of the seeing subgraph over the edges passing the inner-point test (a
+    necessary condition, so an upper bound on what certified edges connect); an end's
+    links are those of its ``nearest`` seeing vertices whose straight edge both checkers
+    certify.
+    """
+    import networkx as nx
+
+    from dvc_pin.planning.graph import weighted_edges
+
+    V = roadmap.vertices
+    mask = seeing_mask(visibility, V, target)
+    u, v, _ = weighted_edges(roadmap.graph)
+    rows = np.flatnonzero(mask[u] & mask[v])
+    sees = roadmap.edge_poses.sees(visibility, V, u, v, rows, target)
+    graph = nx.Graph()
+    graph.add_nodes_from(np.flatnonzero(mask).tolist())
+    graph.add_edges_from(zip(u[rows[sees]].tolist(), v[rows[sees]].tolist(), strict=True))
+    component = {x: i for i, c in enumerate(sorted(nx.connected_components(graph), key=len, reverse=True))
+                 for x in c}
+    sizes = sorted((len(c) for c in nx.connected_components(graph)), reverse=True)
+    ends = []
+    for q in (q_a, q_b):
+        ids = np.flatnonzero(mask)
+        d = np.linalg.norm(V[ids] - q, axis=1)
+        links = [int(i) for i in ids[np.argsort(d)[:nearest]]
+                 if visibility.check(q, V[i], target).visible and collision.check(q, V[i]).collision_free]
+        ends.append((float(d.min()) if len(d) else np.inf, sorted({component[i] for i in links}), len(links)))
+    (da, ca, na), (db, cb, nb) = ends
+    if not na or not nb:
+        why = f"{'start' if not na else 'goal'} joined to none of its {nearest} nearest seeing vertices"
+    elif not set(ca) & set(cb):
+        why = "start and goal reach different components of the seeing subgraph"
+    else:
+        why = "a shared component, but no certified path found"
+    if "max_time" in result.reason:
+        why += "; time budget ran out"
+    return (f"{len(sizes)} components (largest {sizes[:3]}); start: nearest seeing {da:.2f} rad, "
+            f"{na} links, components {ca[:4]}; goal: nearest {db:.2f} rad, {nb} links, components "
+            f"{cb[:4]}; {why}; dynamic vertices {result.dynamic_vertices}")
+
+
 def _row(name, results, times):
     ok = [r.success for r in results]
     searches = [r.dijkstra_calls for r in results]
@@ -96,6 +143,8 @@ def main() -> None:
     parser.add_argument("--workers", type=int, default=None)
     parser.add_argument("--cache", default=None, help="folder to keep built roadmaps in and load them from")
     parser.add_argument("--samplers", default="joints,view", help="comma-separated; queries use 'view'")
+    parser.add_argument("--diagnose", action="store_true", help="why each failing lazy query failed")
+    parser.add_argument("--schemes", default="paper,restart,lazy", help="comma-separated subset")
     args = parser.parse_args()
     if args.small:
         args.vertices, args.neighbours = 200, 20
@@ -149,18 +198,24 @@ def main() -> None:
     print(f"\n{len(queries)} queries (of {args.queries} targets, a target with no two "
           f"collision-free seeing configurations found is skipped), ends '{args.ends}', on the "
           f"{'view' if 'view' in roadmaps else 'first'} roadmap:")
-    out: dict[str, tuple[list, list]] = {name: ([], []) for name in ("paper", "restart", "lazy")}
+    schemes = args.schemes.split(",")
+    diagnoses: list[tuple[int, str]] = []
+    out: dict[str, tuple[list, list]] = {name: ([], []) for name in schemes}
     for i, (q_a, q_b, target) in enumerate(queries):
-        for name in ("paper", "restart"):
+        for name in [x for x in ("paper", "restart") if x in schemes]:
             t = time.perf_counter()
             result = Query(roadmap, q_a, q_b, target, visibility, replan=name,
                            max_dijkstra_calls=args.max_dijkstra).run()
             out[name][0].append(result)
             out[name][1].append(time.perf_counter() - t)
+        if "lazy" not in schemes:
+            continue
         t = time.perf_counter()
         result = roadmap.plan(q_a, q_b, target, visibility)
         out["lazy"][0].append(result)
         out["lazy"][1].append(time.perf_counter() - t)
+        if args.diagnose and not result.success:
+            diagnoses.append((i, diagnose(roadmap, visibility, collision, q_a, q_b, target, result)))
         if args.verbose:
             print(f"  {i:>3}: " + "  ".join(
                 f"{name} {'ok' if res[-1].success else '--'} {1e3 * ts[-1]:7.1f} ms"
@@ -168,10 +223,16 @@ def main() -> None:
     print(f"{'scheme':<8} {'success':>15} {'median ms':>10} {'max ms':>10} {'searches':>9} {'max':>8}")
     for name, (results, times) in out.items():
         print(_row(name, results, times))
+    if "lazy" not in out:
+        return
     lazy = out["lazy"][0]
     failures = [r.reason for r in lazy if not r.success]
     print(f"lazy: {sum(r.dynamic_vertices for r in lazy)} vertices added by dynamic sampling "
           f"(roadmap now {len(roadmap.vertices)}); failures: {failures or 'none'}")
+    if diagnoses:
+        print("\nfailing lazy queries:")
+        for i, why in diagnoses:
+            print(f"  {i:>3}: {why}")
 
 
 if __name__ == "__main__":

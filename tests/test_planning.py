@@ -276,7 +276,10 @@ def test_dynamic_sampling_turns_a_failure_into_a_success_and_survives_save_load(
     n0 = len(roadmap.vertices)
     result = roadmap.plan(*args, max_time=60.0)
     _assert_path_dense(cell, result, cell["target"])
-    assert result.dynamic_vertices > 0 and len(roadmap.vertices) == n0 + result.dynamic_vertices
+    on_path = [u for u in result.nodes if u >= n0]  # the added vertices the path uses are kept
+    assert result.dynamic_vertices > 0 and on_path and len(roadmap.vertices) == n0 + len(on_path)
+    at = [result.nodes.index(u) for u in sorted(on_path)]  # appended in the order of their ids
+    np.testing.assert_array_equal(roadmap.vertices[n0:], result.waypoints[at])
     assert roadmap.graph.number_of_nodes() == len(roadmap.vertices)
     from dvc_pin.planning.graph import weighted_edges
 

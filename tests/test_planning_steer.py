@@ -160,7 +160,10 @@ def test_steering_turns_a_failure_into_a_success_that_survives_save_load(cell, t
     n0 = len(roadmap.vertices)
     result = roadmap.plan(*args, max_time=30.0)
     _assert_dense(cell, result)
-    assert result.dynamic_vertices > 0 and len(roadmap.vertices) == n0 + result.dynamic_vertices
+    on_path = [u for u in result.nodes if u >= n0]  # the added vertices the path uses are kept
+    assert result.dynamic_vertices > 0 and on_path and len(roadmap.vertices) == n0 + len(on_path)
+    at = [result.nodes.index(u) for u in sorted(on_path)]  # appended in the order of their ids
+    np.testing.assert_array_equal(roadmap.vertices[n0:], result.waypoints[at])
     loaded = Roadmap.load(roadmap.save(tmp_path / "steered.npz"), cell["robot"], cell["scene"],
                           collision_checker=cell["collision"])
     np.testing.assert_array_equal(loaded.vertices, roadmap.vertices)

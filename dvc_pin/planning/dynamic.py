@@ -18,14 +18,18 @@ the search first uses them, visibility always), so a path through them is certif
 edge by edge exactly like any other.
 
 The vertices live in the query's overlay while it runs (the roadmap is only read);
-:func:`commit_vertices` then appends them to the roadmap with their edges that were not
-refuted (certified ones marked so, the others left to be certified on first use), so
-later queries, and a saved roadmap, keep them.
+:func:`commit_vertices` then appends to the roadmap those on the path a successful query
+returns, with their edges that were not refuted (certified ones marked so, the others
+left to be certified on first use), so later queries, and a saved roadmap, keep them.
+The other vertices a query tried are dropped: a failing query's hundreds of steered and
+drawn vertices would otherwise make every later query's seeing subgraph larger and
+slower, for vertices no path has used.
 """
 
 from __future__ import annotations
 
 import time
+from collections.abc import Iterable
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -228,8 +232,11 @@ def _camera_interpolation(query: Query, rng: np.random.Generator, n: int, round_
     return q[converged].reshape(-1, robot.nq)
 
 
-def commit_vertices(roadmap: Roadmap, query: Query) -> int:
+def commit_vertices(roadmap: Roadmap, query: Query, keep: Iterable[int] | None = None) -> int:
     """Append the query's dynamic vertices and their unrefuted edges to the roadmap; how many.
+
+    ``keep``: the query's vertex ids to append (default all); edges to the others are
+    dropped with them.
 
     Ids are given anew (``len(roadmap.vertices) + i``, in the order the query added
     them), so queries that ran at once commit without clashing. Edges to the query's
@@ -239,6 +246,9 @@ def commit_vertices(roadmap: Roadmap, query: Query) -> int:
     from dvc_pin.planning.query import edge_key
 
     extra = query.extra_vertices
+    if keep is not None:
+        wanted = {int(x) for x in keep}
+        extra = {t: q for t, q in extra.items() if t in wanted}
     if not extra:
         return 0
     cache = roadmap.visibility_cache
@@ -258,8 +268,9 @@ def commit_vertices(roadmap: Roadmap, query: Query) -> int:
         for u, nbrs in query._overlay.extra.items():
             for v, data in nbrs.items():
                 k = edge_key(u, v)
-                if k in seen:
-                    continue
+                dropped = (u >= query.n_base and u not in remap) or (v >= query.n_base and v not in remap)
+                if k in seen or dropped:
+                    continue  # seen, or an edge of a vertex not kept
                 seen.add(k)
                 verdict = query.collision.get(k)
                 if verdict is not None and not verdict.collision_free:

@@ -370,7 +370,8 @@ class Roadmap:
 
         The query runs as a :class:`~dvc_pin.planning.Query`, which only reads the
         roadmap; then :meth:`commit_lazy_edges` and dynamic sampling's commit record what
-        it learnt. ``Query(self, ...).run()`` plans without that step.
+        it learnt (the added vertices on the path returned, with their edges).
+        ``Query(self, ...).run()`` plans without that step.
 
         Returns:
             A :class:`PlanResult`; when no path exists, or the start or goal is in
@@ -388,7 +389,7 @@ class Roadmap:
                       k_connect=k_connect, max_dijkstra_calls=max_dijkstra_calls, **options)
         result = query.run()
         self.commit_lazy_edges(query.lazy_verdicts)
-        commit_vertices(self, query)
+        commit_vertices(self, query, keep=result.nodes if result.success else ())
         return result
 
     def commit_lazy_edges(self, verdicts: Mapping[EdgeKey, SegmentCollision]) -> None:
