@@ -1,7 +1,10 @@
 """Dynamic sampling at query time: vertices that see the target, added where a query needs them.
 
 When the seeing subgraph holds no path from start to goal (:mod:`~dvc_pin.planning.lazy`),
-:func:`grow` draws configurations along the joint-space interpolation between start and
+:func:`grow` first steers (:func:`steer_between`): chains of waypoints that keep the
+target in view (:func:`~dvc_pin.planning.steer.steer`) from the start to the goal, then
+between the closest pairs of vertices the start and the goal reach, the gap the roadmap
+failed to bridge. Then it draws configurations along the joint-space interpolation between start and
 goal, ``q = q_start + s (q_goal − q_start) + ε`` with ``s ~ U(0, 1)`` and
 ``ε ~ N(0, σ_r² I)``, ``σ_r = 2^(r − 2) · dynamic_spread`` in round ``r`` (:func:`spread`: the
 first rounds stay close, because an end whose target sits near the image border keeps

@@ -16,15 +16,21 @@ One query, as :func:`lazy_search` runs it:
    costs only the seeing subgraph, in compiled code, never a Dijkstra over the whole
    roadmap.
 4. *Grow.* When the seeing subgraph holds no path, dynamic sampling
-   (:mod:`~dvc_pin.planning.dynamic`) adds vertices that see the target between start and
-   goal, and the search goes on.
+   (:mod:`~dvc_pin.planning.dynamic`) adds vertices that see the target: chains steered in
+   the seeing set (:mod:`~dvc_pin.planning.steer`) from the start to the goal and between
+   the closest pairs of what each reaches, then vertices drawn between them; the search
+   goes on.
 5. *Shortcut* (option): :mod:`~dvc_pin.planning.shortcut` straightens the path.
 
-Before the checkers run on a path's edges, those whose sampled inner points lose the
-target (:func:`~dvc_pin.planning.search.interior_sees`, one batched FK) are rejected at once:
-edges the visibility checker would refuse, several per search. After :data:`BULK_AFTER`
-searches (a query whose paths keep failing), every edge of the subgraph gets that test
-at once, and again after each round of dynamic sampling.
+The seeing subgraph's roadmap edges whose inner points lose the target are left out of
+it before the first search (:class:`~dvc_pin.planning.edge_poses.EdgePoses`: the camera
+poses at :data:`~dvc_pin.planning.edge_poses.EDGE_SAMPLES` inner points of each edge are
+kept, so the test is a product per target, no FK): edges the visibility checker would
+refuse. Before the checkers run on a path's edges, those failing the same test on
+:data:`~dvc_pin.planning.search.INTERIOR_SAMPLES` inner points
+(:func:`~dvc_pin.planning.search.interior_sees`, one batched FK) are rejected at once.
+After :data:`BULK_AFTER` searches, the edges of the start, the goal and the added
+vertices get the first test too, and again after each round of dynamic sampling.
 
 Completeness over the roadmap: an edge is rejected only when a checker refused it (or
 would: the sampled test above), so
@@ -302,9 +308,9 @@ def _subgraph(query: Query, mask: np.ndarray) -> SubgraphArrays:
     base = (u < n) & (v < n)
     base[base] = mask[u[base]] & mask[v[base]]
     t = time.perf_counter()
-    rows = np.flatnonzero(base)  # the inner-point test on all of them at once (kept poses, no FK)
-    sees = roadmap.edge_poses.sees(query.visibility_checker, roadmap.vertices, u, v, rows, query.target)
-    base[rows[~sees]] = False
+    seeing = np.flatnonzero(base)  # the inner-point test on all of them at once (kept poses, no FK)
+    sees = roadmap.edge_poses.sees(query.visibility_checker, roadmap.vertices, u, v, seeing, query.target)
+    base[seeing[~sees]] = False
     query.timings["prefilter"] = query.timings.get("prefilter", 0.0) + time.perf_counter() - t
     rows = [(a, b, data["weight"]) for a in (START, GOAL) for b, data in query._overlay.neighbours(a)]
     rows += [(a, b, data["weight"]) for a, nbrs in query._overlay.extra.items() for b, data in nbrs.items()]
