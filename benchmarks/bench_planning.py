@@ -144,6 +144,8 @@ def main() -> None:
     parser.add_argument("--cache", default=None, help="folder to keep built roadmaps in and load them from")
     parser.add_argument("--samplers", default="joints,view", help="comma-separated; queries use 'view'")
     parser.add_argument("--diagnose", action="store_true", help="why each failing lazy query failed")
+    parser.add_argument("--max-time", type=float, default=None,
+                        help="lazy's max_time [s] (default: LazyOptions' own)")
     parser.add_argument("--schemes", default="paper,restart,lazy", help="comma-separated subset")
     args = parser.parse_args()
     if args.small:
@@ -211,7 +213,8 @@ def main() -> None:
         if "lazy" not in schemes:
             continue
         t = time.perf_counter()
-        result = roadmap.plan(q_a, q_b, target, visibility)
+        budget = {} if args.max_time is None else {"max_time": args.max_time}
+        result = roadmap.plan(q_a, q_b, target, visibility, **budget)
         out["lazy"][0].append(result)
         out["lazy"][1].append(time.perf_counter() - t)
         if args.diagnose and not result.success:
