@@ -117,14 +117,14 @@ def steer_between(query: Query, reach: tuple[np.ndarray, np.ndarray], round_: in
 
 def _add_chain(query: Query, x: int, y: int, chain: np.ndarray, deadline: float) -> int:
     """Add a steered chain's inner waypoints (see :func:`steer_between`); how many."""
-    ends = {0: x, len(chain) - 1: y}
+    q_x, q_y = query._q(x), query._q(y)
     sees = seeing_mask(query.visibility_checker, chain, query.target)
     checker = query.roadmap.collision_checker
     previous: int | None = None
     added = 0
     for i, q in enumerate(chain):
-        if i in ends and np.array_equal(q, query._q(ends[i])):
-            current: int | None = ends[i]
+        if np.array_equal(q, q_x) or np.array_equal(q, q_y):  # a chain's end is the vertex itself
+            current: int | None = x if np.array_equal(q, q_x) else y
         elif time.perf_counter() < deadline and sees[i] and checker.is_valid(q):
             current = _add_vertex(query, q, STEER_NEIGHBOURS, join_ends=False)
             added += 1
