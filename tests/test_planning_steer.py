@@ -15,7 +15,7 @@ import pytest
 from dvc_pin.planning import Query, Roadmap, SerialExecutor
 from dvc_pin.planning.edge_poses import EDGE_SAMPLES, EdgePoses
 from dvc_pin.planning.graph import weighted_edges
-from dvc_pin.planning.search import interior_sees, seeing_mask
+from dvc_pin.planning.search import SLACK, interior_sees, seeing_mask
 from dvc_pin.planning.steer import project, steer
 
 DENSE = 2000
@@ -142,6 +142,15 @@ def test_kept_edge_poses_give_the_inner_point_test_exactly(robot_name, request):
     np.testing.assert_array_equal(poses.sees(vis, V, other_u, v, np.arange(300), target),
                                   interior_sees(vis, V[other_u], V[v], target, EDGE_SAMPLES))
     assert len(pickle.loads(pickle.dumps(poses))._u) == 0  # a copy starts empty
+    seen_from_2 = robot.fk(V[2], frame).act(np.array([0.1, 0.0, 0.9]))
+    assert poses.vertex_sees(vis, V, seen_from_2)[2]
+    for target in (seen_from_2, np.array([0.5, 0.5, 0.5])):
+        d = vis.camera.frustum.clearance(vis.target_in_camera_batch(V, target))
+        clear = np.abs(d - vis.tolerance) > 10 * SLACK  # rounding aside, the endpoint test exactly
+        for rows in (V[:25], V):  # kept poses for the first rows, new ones appended
+            got = poses.vertex_sees(vis, rows, target)
+            np.testing.assert_array_equal(got[clear[: len(rows)]],
+                                          seeing_mask(vis, rows, target)[clear[: len(rows)]])
 
 
 # ------------------------------------------------------------------ a query steering solves

@@ -51,6 +51,7 @@ class EdgePoses:
         self._b = np.empty((0, EDGE_SAMPLES, 0))  # n̂_kᵀ Rᵀ c + offset_k
         self._done = np.zeros(0, dtype=bool)
         self._model: tuple[Any, ...] = ()
+        self._vertex_faces: tuple[tuple[Any, ...], np.ndarray, np.ndarray] | None = None
 
     def _align(self, model: tuple[Any, ...], faces: int, u: np.ndarray, v: np.ndarray) -> None:
         m = len(self._u)
@@ -101,6 +102,37 @@ class EdgePoses:
         # d_k = n̂_k · Rᵀ (target − c) − offset_k, the frustum's clearance face by face
         d = (A.reshape(-1, 3) @ np.asarray(target, float)).reshape(b_.shape) - b_
         return np.all(d.min(axis=2) >= -SLACK, axis=1)
+
+    def vertex_sees(self, checker: Any, vertices: np.ndarray, target: np.ndarray) -> np.ndarray:
+        """``(N,)`` bool: :func:`~dvc_pin.planning.search.seeing_mask` of ``vertices`` from kept poses.
+
+        The same faces as :meth:`sees` at the vertices themselves (kept for the rows seen
+        before, computed for new ones), kept where ``min_k d_k > tolerance − SLACK``. A
+        checker without the batched interface gets :func:`~dvc_pin.planning.search.seeing_mask`.
+        """
+        from dvc_pin.planning.search import seeing_mask
+
+        chain = getattr(checker, "chain", None)
+        camera = getattr(checker, "camera", None)
+        if chain is None or camera is None or not (hasattr(chain, "poses") and hasattr(checker, "tolerance")):
+            return seeing_mask(checker, vertices, target)
+        normals = np.asarray(camera.frustum.normals, float)
+        offsets = np.asarray(camera.frustum.offsets, float)
+        model = (id(chain), normals.tobytes(), offsets.tobytes())
+        with self._lock:
+            have = self._vertex_faces
+            if have is None or have[0] != model or len(have[1]) > len(vertices):
+                have = (model, np.empty((0, len(offsets), 3)), np.empty((0, len(offsets))))
+            m = len(have[1])
+            if m < len(vertices):
+                R, c = chain.poses(np.asarray(vertices[m:], float))
+                NRt = np.einsum("ki,nji->nkj", normals, R)
+                have = (model, np.concatenate([have[1], NRt]),
+                        np.concatenate([have[2], np.einsum("nkj,nj->nk", NRt, c) + offsets]))
+            self._vertex_faces = have
+        A, b = have[1][: len(vertices)], have[2][: len(vertices)]
+        d = (A.reshape(-1, 3) @ np.asarray(target, float)).reshape(b.shape) - b
+        return np.asarray(d.min(axis=1) > float(checker.tolerance) - SLACK)
 
     def __reduce__(self) -> tuple[type[EdgePoses], tuple[()]]:
         return (EdgePoses, ())  # a copy starts empty (the lock cannot be pickled)

@@ -153,7 +153,8 @@ def lazy_search(query: Query, t0: float) -> PlanResult:
     n = query.n_base
     V = roadmap.vertices[:n]
     t = time.perf_counter()
-    mask = cache.mask(key, lambda start: seeing_mask(query.visibility_checker, V[start:], target), n)
+    mask = cache.mask(key, lambda start: roadmap.edge_poses.vertex_sees(query.visibility_checker, V,
+                                                                          target)[start:], n)
     query.timings["prune"] = time.perf_counter() - t
     for name, q in (("start", query.q_start), ("goal", query.q_goal)):
         if not seeing_mask(query.visibility_checker, q[None], target)[0]:
@@ -277,8 +278,12 @@ def _connect(query: Query, seeing: np.ndarray) -> None:
 
     Only seeing vertices can carry a visible edge from an end (the necessary condition),
     so the others are not joined; the edges are certified on first use, like a lazy
-    roadmap's, so a query pays only for the connections its paths use.
+    roadmap's, so a query pays only for the connections its paths use. Those failing
+    the inner-point test (:func:`~dvc_pin.planning.search.interior_sees`, one batched FK
+    for all of them) are rejected at once: the checker would refuse them.
     """
+    from dvc_pin.planning.query import edge_key
+
     if len(seeing) == 0:
         return
     k = min(int(query.k_connect), len(seeing))
@@ -286,10 +291,15 @@ def _connect(query: Query, seeing: np.ndarray) -> None:
     for end in (START, GOAL):
         q = query._q(end)
         d = np.linalg.norm(V - q, axis=1)
-        for i in np.argsort(d, kind="stable")[:k]:
+        nearest = np.argsort(d, kind="stable")[:k]
+        sees = interior_sees(query.visibility_checker, np.broadcast_to(q, V[nearest].shape), V[nearest],
+                             query.target, SWEEP_SAMPLES)
+        for i, ok in zip(nearest.tolist(), sees.tolist(), strict=True):
             query._overlay.join(end, int(seeing[i]), {
                 "weight": float(d[i]), "certified": False, "evaluations": 0,
                 "distance_queries": 0, "clearance_lower_bound": float("nan")})
+            if not ok:
+                query.rejected.add(edge_key(end, int(seeing[i])))
 
 
 def _subgraph(query: Query, mask: np.ndarray) -> SubgraphArrays:
