@@ -1,7 +1,10 @@
 """Dynamic sampling at query time: vertices that see the target, added where a query needs them.
 
 When the seeing subgraph holds no path from start to goal (:mod:`~dvc_pin.planning.lazy`),
-:func:`grow` draws configurations along the joint-space interpolation between start and
+:func:`grow` first steers (:func:`steer_between`): chains of waypoints that keep the
+target in view (:func:`~dvc_pin.planning.steer.steer`) from the start to the goal, then
+between the closest pairs of vertices the start and the goal reach, the gap the roadmap
+failed to bridge. Then it draws configurations along the joint-space interpolation between start and
 goal, ``q = q_start + s (q_goal − q_start) + ε`` with ``s ~ U(0, 1)`` and
 ``ε ~ N(0, σ_r² I)``, ``σ_r = 2^(r − 2) · dynamic_spread`` in round ``r`` (:func:`spread`: the
 first rounds stay close, because an end whose target sits near the image border keeps
@@ -18,14 +21,18 @@ the search first uses them, visibility always), so a path through them is certif
 edge by edge exactly like any other.
 
 The vertices live in the query's overlay while it runs (the roadmap is only read);
-:func:`commit_vertices` then appends them to the roadmap with their edges that were not
-refuted (certified ones marked so, the others left to be certified on first use), so
-later queries, and a saved roadmap, keep them.
+:func:`commit_vertices` then appends to the roadmap those on the path a successful query
+returns, with their edges that were not refuted (certified ones marked so, the others
+left to be certified on first use), so later queries, and a saved roadmap, keep them.
+The other vertices a query tried are dropped: a failing query's hundreds of steered and
+drawn vertices would otherwise make every later query's seeing subgraph larger and
+slower, for vertices no path has used.
 """
 
 from __future__ import annotations
 
 import time
+from collections.abc import Iterable
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -42,6 +49,10 @@ __all__ = ["commit_vertices", "grow", "spread"]
 
 START, GOAL = -1, -2
 _DRAWS_PER_VERTEX = 30  # candidates drawn per vertex wanted
+STEER_PAIRS = 4  # pairs steered per round (and the start and goal in round 0)
+STEER_STEP = 0.15  # [rad] spacing of a steered chain's waypoints
+STEER_NEIGHBOURS = 8  # seeing vertices a steered waypoint is joined to besides its chain
+_STEER_POOL = 400  # vertices reached from each end the closest pairs are looked for among
 
 
 def spread(dynamic_spread: float, round_: int) -> float:
@@ -54,8 +65,111 @@ def _edge_data(q_a: np.ndarray, q_b: np.ndarray) -> dict[str, object]:
             "distance_queries": 0, "clearance_lower_bound": float("nan")}
 
 
-def grow(query: Query, rng: np.random.Generator, round_: int, deadline: float) -> int:
-    """Add up to ``dynamic_samples`` seeing, collision-free vertices to the query; how many were added."""
+def grow(query: Query, rng: np.random.Generator, round_: int, deadline: float,
+         reach: tuple[np.ndarray, np.ndarray] | None = None) -> int:
+    """Add seeing, collision-free vertices to the query; how many were added.
+
+    First the steered chains of :func:`steer_between` (when ``reach``, the vertex ids the
+    start and the goal reach, is given), then up to ``dynamic_samples`` drawn vertices.
+    """
+    added = steer_between(query, reach, round_, deadline) if reach is not None else 0
+    return added + _draw(query, rng, round_, deadline)
+
+
+def steer_between(query: Query, reach: tuple[np.ndarray, np.ndarray], round_: int, deadline: float) -> int:
+    """Steered chains (:func:`~dvc_pin.planning.steer.steer`) between what the start and the goal reach.
+
+    The pairs steered: in round 0 the start and the goal themselves; then, each round,
+    the :data:`STEER_PAIRS` closest pairs in joint space ``(x, y)``, ``x`` reached from the
+    start and ``y`` from the goal, not steered before (the gap a path needs bridged, and
+    the place the roadmap's straight edges failed to). A chain's waypoints that see the
+    target and are collision-free become the query's vertices, joined to the waypoint
+    before and after them (and the chain's ends) and to their :data:`STEER_NEIGHBOURS`
+    nearest seeing vertices; a waypoint that fails cuts the chain. Their edges are
+    certified on first use like every other.
+    """
+    from dvc_pin.planning.steer import steer
+
+    from_start, from_goal = (np.asarray(r, dtype=np.int64) for r in reach)
+    checker = query.visibility_checker
+    if len(from_start) == 0 or len(from_goal) == 0 or not hasattr(checker, "chain"):
+        return 0  # nothing to steer between, or a checker without batched FK and Jacobians
+    pairs: list[tuple[int, int]] = [(START, GOAL)] if round_ == 0 else []
+    X, Y = from_start[:_STEER_POOL], from_goal[:_STEER_POOL]  # nearest to their end first
+    qx = np.array([query._q(int(x)) for x in X])
+    qy = np.array([query._q(int(y)) for y in Y])
+    d = np.linalg.norm(qx[:, None, :] - qy[None, :, :], axis=2)
+    for flat in np.argsort(d, axis=None, kind="stable"):
+        if len(pairs) >= STEER_PAIRS + (round_ == 0):
+            break
+        pair = (int(X[flat // len(Y)]), int(Y[flat % len(Y)]))
+        if pair not in query.steered:
+            pairs.append(pair)
+    added = 0
+    for x, y in pairs:
+        if time.perf_counter() >= deadline:
+            break
+        query.steered.add((x, y))
+        for chain in steer(query.visibility_checker, query._q(x), query._q(y), query.target, STEER_STEP):
+            added += _add_chain(query, x, y, chain, deadline)
+    return added
+
+
+def _add_chain(query: Query, x: int, y: int, chain: np.ndarray, deadline: float) -> int:
+    """Add a steered chain's inner waypoints (see :func:`steer_between`); how many."""
+    q_x, q_y = query._q(x), query._q(y)
+    sees = seeing_mask(query.visibility_checker, chain, query.target)
+    checker = query.roadmap.collision_checker
+    previous: int | None = None
+    added = 0
+    for i, q in enumerate(chain):
+        if np.array_equal(q, q_x) or np.array_equal(q, q_y):  # a chain's end is the vertex itself
+            current: int | None = x if np.array_equal(q, q_x) else y
+        elif time.perf_counter() < deadline and sees[i] and checker.is_valid(q):
+            current = _add_vertex(query, q, STEER_NEIGHBOURS, join_ends=False)
+            added += 1
+        else:
+            current = None  # the chain is cut here
+        if previous is not None and current is not None:
+            _join(query, previous, current)
+        previous = current
+    return added
+
+
+def _join(query: Query, a: int, b: int) -> None:
+    data = _edge_data(query._q(a), query._q(b))
+    if a < 0 or b < 0:
+        end, other = (a, b) if a < 0 else (b, a)
+        if other >= 0:
+            query._overlay.join(end, other, data)
+    else:
+        query._overlay.add_edge(a, b, data)
+
+
+def _add_vertex(query: Query, q: np.ndarray, k: int, join_ends: bool) -> int:
+    """Add ``q`` to the query, joined to its ``k`` nearest seeing vertices (and to start and goal)."""
+    n = query.n_base
+    cache = query.roadmap.visibility_cache
+    key = cache.key(query.visibility_checker, query.target)
+    mask = cache.mask(key, lambda start: seeing_mask(query.visibility_checker,
+                                                     query.roadmap.vertices[start:n], query.target), n)
+    new_id = n + len(query.extra_vertices)
+    others = [*np.flatnonzero(mask).tolist(), *query.extra_vertices]
+    query.extra_vertices[new_id] = q
+    if others:
+        points = np.array([query._q(u) for u in others])
+        _, idx = cKDTree(points).query(q, k=min(k, len(others)))
+        for i in np.atleast_1d(idx):
+            u = others[int(i)]
+            query._overlay.add_edge(new_id, u, _edge_data(q, query._q(u)))
+    if join_ends:
+        for end in (START, GOAL):
+            query._overlay.join(end, new_id, _edge_data(q, query._q(end)))
+    return new_id
+
+
+def _draw(query: Query, rng: np.random.Generator, round_: int, deadline: float) -> int:
+    """Add up to ``dynamic_samples`` drawn seeing, collision-free vertices; how many were added."""
     opts = query.options
     robot = query.roadmap.robot
     q_s, q_g = query.q_start, query.q_goal
@@ -75,27 +189,8 @@ def grow(query: Query, rng: np.random.Generator, round_: int, deadline: float) -
             break
         if checker.is_valid(q):
             kept.append(q)
-    if not kept:
-        return 0
-    n = query.n_base
-    cache = query.roadmap.visibility_cache
-    key = cache.key(query.visibility_checker, query.target)
-    mask = cache.mask(key, lambda start: seeing_mask(query.visibility_checker,
-                                                     query.roadmap.vertices[start:n], query.target), n)
-    seeing = np.flatnonzero(mask)
     for q in kept:
-        new_id = n + len(query.extra_vertices)
-        others = [*seeing.tolist(), *query.extra_vertices]
-        query.extra_vertices[new_id] = q
-        k = int(query.k_connect)
-        if others:
-            points = np.array([query._q(u) for u in others])
-            _, idx = cKDTree(points).query(q, k=min(k, len(others)))
-            for i in np.atleast_1d(idx):
-                u = others[int(i)]
-                query._overlay.add_edge(new_id, u, _edge_data(q, query._q(u)))
-        for end in (START, GOAL):
-            query._overlay.join(end, new_id, _edge_data(q, query._q(end)))
+        _add_vertex(query, q, int(query.k_connect), join_ends=True)
     return len(kept)
 
 
@@ -140,8 +235,11 @@ def _camera_interpolation(query: Query, rng: np.random.Generator, n: int, round_
     return q[converged].reshape(-1, robot.nq)
 
 
-def commit_vertices(roadmap: Roadmap, query: Query) -> int:
+def commit_vertices(roadmap: Roadmap, query: Query, keep: Iterable[int] | None = None) -> int:
     """Append the query's dynamic vertices and their unrefuted edges to the roadmap; how many.
+
+    ``keep``: the query's vertex ids to append (default all); edges to the others are
+    dropped with them.
 
     Ids are given anew (``len(roadmap.vertices) + i``, in the order the query added
     them), so queries that ran at once commit without clashing. Edges to the query's
@@ -151,6 +249,9 @@ def commit_vertices(roadmap: Roadmap, query: Query) -> int:
     from dvc_pin.planning.query import edge_key
 
     extra = query.extra_vertices
+    if keep is not None:
+        wanted = {int(x) for x in keep}
+        extra = {t: q for t, q in extra.items() if t in wanted}
     if not extra:
         return 0
     cache = roadmap.visibility_cache
@@ -170,8 +271,9 @@ def commit_vertices(roadmap: Roadmap, query: Query) -> int:
         for u, nbrs in query._overlay.extra.items():
             for v, data in nbrs.items():
                 k = edge_key(u, v)
-                if k in seen:
-                    continue
+                dropped = (u >= query.n_base and u not in remap) or (v >= query.n_base and v not in remap)
+                if k in seen or dropped:
+                    continue  # seen, or an edge of a vertex not kept
                 seen.add(k)
                 verdict = query.collision.get(k)
                 if verdict is not None and not verdict.collision_free:

@@ -16,15 +16,21 @@ One query, as :func:`lazy_search` runs it:
    costs only the seeing subgraph, in compiled code, never a Dijkstra over the whole
    roadmap.
 4. *Grow.* When the seeing subgraph holds no path, dynamic sampling
-   (:mod:`~dvc_pin.planning.dynamic`) adds vertices that see the target between start and
-   goal, and the search goes on.
+   (:mod:`~dvc_pin.planning.dynamic`) adds vertices that see the target: chains steered in
+   the seeing set (:mod:`~dvc_pin.planning.steer`) from the start to the goal and between
+   the closest pairs of what each reaches, then vertices drawn between them; the search
+   goes on.
 5. *Shortcut* (option): :mod:`~dvc_pin.planning.shortcut` straightens the path.
 
-Before the checkers run on a path's edges, those whose sampled inner points lose the
-target (:func:`~dvc_pin.planning.search.interior_sees`, one batched FK) are rejected at once:
-edges the visibility checker would refuse, several per search. After :data:`BULK_AFTER`
-searches (a query whose paths keep failing), every edge of the subgraph gets that test
-at once, and again after each round of dynamic sampling.
+The seeing subgraph's roadmap edges whose inner points lose the target are left out of
+it before the first search (:class:`~dvc_pin.planning.edge_poses.EdgePoses`: the camera
+poses at :data:`~dvc_pin.planning.edge_poses.EDGE_SAMPLES` inner points of each edge are
+kept, so the test is a product per target, no FK): edges the visibility checker would
+refuse. Before the checkers run on a path's edges, those failing the same test on
+:data:`~dvc_pin.planning.search.INTERIOR_SAMPLES` inner points
+(:func:`~dvc_pin.planning.search.interior_sees`, one batched FK) are rejected at once.
+After :data:`BULK_AFTER` searches, the edges of the start, the goal and the added
+vertices get the first test too, and again after each round of dynamic sampling.
 
 Completeness over the roadmap: an edge is rejected only when a checker refused it (or
 would: the sampled test above), so
@@ -73,6 +79,8 @@ class LazyOptions:
         dynamic_rounds: rounds of dynamic sampling at most.
         dynamic_spread: standard deviation of the joint perturbation of round 2 [rad];
             round ``r`` uses ``2^(r − 2)`` times it (:func:`~dvc_pin.planning.dynamic.spread`).
+        steer: begin each round of dynamic sampling with steered chains between what the
+            start and the goal reach (:func:`~dvc_pin.planning.dynamic.steer_between`).
         shortcut: straighten the path found (:mod:`~dvc_pin.planning.shortcut`).
         seed: seed of the query's random draws (dynamic sampling).
     """
@@ -83,6 +91,7 @@ class LazyOptions:
     dynamic_samples: int = 24
     dynamic_rounds: int = 6
     dynamic_spread: float = 0.2
+    steer: bool = True
     shortcut: bool = False
     seed: int = 0
 
@@ -144,7 +153,8 @@ def lazy_search(query: Query, t0: float) -> PlanResult:
     n = query.n_base
     V = roadmap.vertices[:n]
     t = time.perf_counter()
-    mask = cache.mask(key, lambda start: seeing_mask(query.visibility_checker, V[start:], target), n)
+    mask = cache.mask(key, lambda start: roadmap.edge_poses.vertex_sees(query.visibility_checker, V,
+                                                                          target)[start:], n)
     query.timings["prune"] = time.perf_counter() - t
     for name, q in (("start", query.q_start), ("goal", query.q_goal)):
         if not seeing_mask(query.visibility_checker, q[None], target)[0]:
@@ -192,7 +202,10 @@ def lazy_search(query: Query, t0: float) -> PlanResult:
                                               f"{opts.max_expansions} ran out after {query._calls} A* calls"))
             if opts.dynamic and rounds < opts.dynamic_rounds and opts.dynamic_samples > 0:
                 t = time.perf_counter()
-                grow(query, rng, rounds, deadline)
+                reach = None
+                if opts.steer:
+                    reach = (arrays.reachable(START, query.rejected), arrays.reachable(GOAL, query.rejected))
+                grow(query, rng, rounds, deadline, reach)
                 query.timings["dynamic"] = query.timings.get("dynamic", 0.0) + time.perf_counter() - t
                 rounds += 1
                 continue
@@ -246,7 +259,8 @@ def _sweep(query: Query, arrays: SubgraphArrays, passed: np.ndarray) -> np.ndarr
     i, j = arrays.edges()
     a, b = arrays.nodes[i], arrays.nodes[j]
     codes = (np.minimum(a, b) + 2) * 2**32 + (np.maximum(a, b) + 2)
-    new = ~np.isin(codes, passed)
+    n = query.n_base
+    new = ~np.isin(codes, passed) & ((np.minimum(a, b) < 0) | (np.maximum(a, b) >= n))
     positions = np.unique(np.concatenate([i[new], j[new]]))
     coords = np.zeros((len(arrays.nodes), query.roadmap.robot.nq))
     for p in positions.tolist():
@@ -264,8 +278,12 @@ def _connect(query: Query, seeing: np.ndarray) -> None:
 
     Only seeing vertices can carry a visible edge from an end (the necessary condition),
     so the others are not joined; the edges are certified on first use, like a lazy
-    roadmap's, so a query pays only for the connections its paths use.
+    roadmap's, so a query pays only for the connections its paths use. Those failing
+    the inner-point test (:func:`~dvc_pin.planning.search.interior_sees`, one batched FK
+    for all of them) are rejected at once: the checker would refuse them.
     """
+    from dvc_pin.planning.query import edge_key
+
     if len(seeing) == 0:
         return
     k = min(int(query.k_connect), len(seeing))
@@ -273,24 +291,37 @@ def _connect(query: Query, seeing: np.ndarray) -> None:
     for end in (START, GOAL):
         q = query._q(end)
         d = np.linalg.norm(V - q, axis=1)
-        for i in np.argsort(d, kind="stable")[:k]:
+        nearest = np.argsort(d, kind="stable")[:k]
+        sees = interior_sees(query.visibility_checker, np.broadcast_to(q, V[nearest].shape), V[nearest],
+                             query.target, SWEEP_SAMPLES)
+        for i, ok in zip(nearest.tolist(), sees.tolist(), strict=True):
             query._overlay.join(end, int(seeing[i]), {
                 "weight": float(d[i]), "certified": False, "evaluations": 0,
                 "distance_queries": 0, "clearance_lower_bound": float("nan")})
+            if not ok:
+                query.rejected.add(edge_key(end, int(seeing[i])))
 
 
 def _subgraph(query: Query, mask: np.ndarray) -> SubgraphArrays:
     """The seeing subgraph with the query's ends and added vertices, as arrays.
 
-    The roadmap's edges between seeing vertices (one array selection), then the edges of
-    the start, the goal and the vertices dynamic sampling added (the overlay's).
+    The roadmap's edges between seeing vertices (one array selection) that pass the
+    inner-point test (:class:`~dvc_pin.planning.edge_poses.EdgePoses`: the others would be
+    refused by the checker), then the edges of the start, the goal and the vertices
+    dynamic sampling added (the overlay's).
     """
     from dvc_pin.planning.graph import weighted_edges
 
-    u, v, w = weighted_edges(query.roadmap.graph)
+    roadmap = query.roadmap
+    u, v, w = weighted_edges(roadmap.graph)
     n = len(mask)
     base = (u < n) & (v < n)
     base[base] = mask[u[base]] & mask[v[base]]
+    t = time.perf_counter()
+    seeing = np.flatnonzero(base)  # the inner-point test on all of them at once (kept poses, no FK)
+    sees = roadmap.edge_poses.sees(query.visibility_checker, roadmap.vertices, u, v, seeing, query.target)
+    base[seeing[~sees]] = False
+    query.timings["prefilter"] = query.timings.get("prefilter", 0.0) + time.perf_counter() - t
     rows = [(a, b, data["weight"]) for a in (START, GOAL) for b, data in query._overlay.neighbours(a)]
     rows += [(a, b, data["weight"]) for a, nbrs in query._overlay.extra.items() for b, data in nbrs.items()]
     more = np.array(rows, dtype=float).reshape(-1, 3)

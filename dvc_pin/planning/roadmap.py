@@ -41,6 +41,7 @@ from scipy.spatial import cKDTree
 from dvc_pin.errors import RoadmapFileError
 from dvc_pin.planning import storage
 from dvc_pin.planning.arguments import BuildArguments, check_load_arguments, check_save_path
+from dvc_pin.planning.edge_poses import EdgePoses
 from dvc_pin.planning.graph import (
     candidate_pairs,
     edge_graph,
@@ -137,6 +138,7 @@ class Roadmap:
         self._tree = cKDTree(vertices) if len(vertices) else None
         self._locks = RoadmapLocks()
         self.visibility_cache = VerdictCache()  # visibility verdicts per target and camera
+        self.edge_poses = EdgePoses()  # camera poses at the edges' inner points, on first use
 
     def __repr__(self) -> str:
         scene = self.scene.name if self.scene is not None else "?"
@@ -368,7 +370,8 @@ class Roadmap:
 
         The query runs as a :class:`~dvc_pin.planning.Query`, which only reads the
         roadmap; then :meth:`commit_lazy_edges` and dynamic sampling's commit record what
-        it learnt. ``Query(self, ...).run()`` plans without that step.
+        it learnt (the added vertices on the path returned, with their edges).
+        ``Query(self, ...).run()`` plans without that step.
 
         Returns:
             A :class:`PlanResult`; when no path exists, or the start or goal is in
@@ -386,7 +389,7 @@ class Roadmap:
                       k_connect=k_connect, max_dijkstra_calls=max_dijkstra_calls, **options)
         result = query.run()
         self.commit_lazy_edges(query.lazy_verdicts)
-        commit_vertices(self, query)
+        commit_vertices(self, query, keep=result.nodes if result.success else ())
         return result
 
     def commit_lazy_edges(self, verdicts: Mapping[EdgeKey, SegmentCollision]) -> None:
