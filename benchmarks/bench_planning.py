@@ -11,13 +11,19 @@
    branch including the arm folded over its head), planned side by side with
    ``replan="paper"``, ``"restart"`` (capped at ``--max-dijkstra`` calls, a capped query
    counting as a failure) and the default ``"lazy"``: success rate, median and slowest
-   query time (start/goal connection included), searches. Paper and restart run as
+   query time (start/goal connection included; wall and this process's CPU time, the
+   steadier figure on a shared machine), searches. Paper and restart run as
    read-only :class:`~dvc_pin.planning.Query` objects; lazy runs through
    ``Roadmap.plan``, so the roadmap keeps the vertices dynamic sampling adds, as it
    would in use.
 
 The issue's figures are for 1000 vertices / 100 neighbours, eager. ``--small`` runs 200 / 20
 (a quick look on a shared machine).
+
+BLAS threads cost more than they give on the planner's small arrays on a shared 2-core
+machine (median lazy query 57 ms with them, 46 ms with ``OPENBLAS_NUM_THREADS=1``, the
+same run otherwise; the CPU-time column shows the extra threads' work): run it with
+``OPENBLAS_NUM_THREADS=1 OMP_NUM_THREADS=1`` for query figures.
 
 ``--cache DIR`` keeps the built roadmaps in ``DIR`` (one ``.npz`` per sampler, size, seed
 and laziness) and loads them on the next run, printing the build figures stored with them:
@@ -119,12 +125,20 @@ def diagnose(roadmap, visibility, collision, q_a, q_b, target, result, nearest=3
             f"{cb[:4]}; {why}; dynamic vertices {result.dynamic_vertices}")
 
 
-def _row(name, results, times):
+def _row(name, results, times, cpu):
     ok = [r.success for r in results]
     searches = [r.dijkstra_calls for r in results]
     return (f"{name:<8} {sum(ok):>3}/{len(ok):<3} {100 * np.mean(ok):6.1f}% "
             f"{1e3 * np.median(times):10.1f} {1e3 * np.max(times):10.1f} "
+            f"{1e3 * np.median(cpu):8.1f} {1e3 * np.max(cpu):8.1f} "
             f"{np.median(searches):9.0f} {np.max(searches):8.0f}")
+
+
+def _timed(call, *args, **kwargs):
+    """``(result, wall s, CPU s of this process)``: on a shared machine the CPU time is the steadier."""
+    t, c = time.perf_counter(), time.process_time()
+    result = call(*args, **kwargs)
+    return result, time.perf_counter() - t, time.process_time() - c
 
 
 def main() -> None:
@@ -202,30 +216,31 @@ def main() -> None:
           f"{'view' if 'view' in roadmaps else 'first'} roadmap:")
     schemes = args.schemes.split(",")
     diagnoses: list[tuple[int, str]] = []
-    out: dict[str, tuple[list, list]] = {name: ([], []) for name in schemes}
+    out: dict[str, tuple[list, list, list]] = {name: ([], [], []) for name in schemes}
     for i, (q_a, q_b, target) in enumerate(queries):
         for name in [x for x in ("paper", "restart") if x in schemes]:
-            t = time.perf_counter()
-            result = Query(roadmap, q_a, q_b, target, visibility, replan=name,
-                           max_dijkstra_calls=args.max_dijkstra).run()
-            out[name][0].append(result)
-            out[name][1].append(time.perf_counter() - t)
+            query = Query(roadmap, q_a, q_b, target, visibility, replan=name,
+                          max_dijkstra_calls=args.max_dijkstra)
+            timed = _timed(query.run)
+            for column, value in zip(out[name], timed, strict=True):
+                column.append(value)
         if "lazy" not in schemes:
             continue
-        t = time.perf_counter()
         budget = {} if args.max_time is None else {"max_time": args.max_time}
-        result = roadmap.plan(q_a, q_b, target, visibility, **budget)
-        out["lazy"][0].append(result)
-        out["lazy"][1].append(time.perf_counter() - t)
+        timed = _timed(roadmap.plan, q_a, q_b, target, visibility, **budget)
+        for column, value in zip(out["lazy"], timed, strict=True):
+            column.append(value)
+        result = timed[0]
         if args.diagnose and not result.success:
             diagnoses.append((i, diagnose(roadmap, visibility, collision, q_a, q_b, target, result)))
         if args.verbose:
             print(f"  {i:>3}: " + "  ".join(
                 f"{name} {'ok' if res[-1].success else '--'} {1e3 * ts[-1]:7.1f} ms"
-                for name, (res, ts) in out.items()), flush=True)
-    print(f"{'scheme':<8} {'success':>15} {'median ms':>10} {'max ms':>10} {'searches':>9} {'max':>8}")
-    for name, (results, times) in out.items():
-        print(_row(name, results, times))
+                for name, (res, ts, _) in out.items()), flush=True)
+    print(f"{'scheme':<8} {'success':>15} {'median ms':>10} {'max ms':>10} {'cpu med':>8} {'cpu max':>8} "
+          f"{'searches':>9} {'max':>8}")
+    for name, (results, times, cpu) in out.items():
+        print(_row(name, results, times, cpu))
     if "lazy" not in out:
         return
     lazy = out["lazy"][0]
