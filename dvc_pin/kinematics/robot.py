@@ -16,6 +16,7 @@ import copy
 import hashlib
 import threading
 from dataclasses import dataclass
+from math import isfinite
 from pathlib import Path
 from typing import Any
 
@@ -231,6 +232,14 @@ class Robot:
             arr = np.array(q, dtype=float)
         except (TypeError, ValueError, OverflowError) as exc:
             raise ConfigurationError(f"{name} must be a sequence of {self.nq} numbers: {exc}") from None
+        model = self.model
+        if within_limits and arr.shape == (model.nq,):
+            # The common case in a few float operations; anything else gets the checks
+            # below, which name what is wrong.
+            lower, upper = model.lowerPositionLimit.tolist(), model.upperPositionLimit.tolist()
+            if all(isfinite(x) and lo - 1e-9 <= x <= up + 1e-9
+                   for x, lo, up in zip(arr.tolist(), lower, upper, strict=True)):
+                return arr
         if arr.shape != (self.nq,):
             raise ConfigurationError(
                 f"{name} must have shape ({self.nq},) for {self.name} "
