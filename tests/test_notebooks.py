@@ -37,6 +37,9 @@ def test_the_four_notebooks_exist():
 
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=[p.stem for p in NOTEBOOKS])
 def test_stored_notebook_has_no_outputs(path):
+    stored = json.loads(path.read_text(encoding="utf-8"))  # as stored: nbformat.read fills ids in
+    missing = [i for i, cell in enumerate(stored["cells"]) if "id" not in cell]
+    assert not missing, f"{path.name} cells {missing} have no id (nbformat 4.5 requires one)"
     nb = nbformat.read(path, as_version=4)
     for i, cell in enumerate(nb.cells):
         if cell.cell_type == "code":
