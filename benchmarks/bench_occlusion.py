@@ -34,7 +34,6 @@ from dvc_pin.cli._occlusion import sight_exclusions
 from dvc_pin.errors import IKError
 
 
-
 def look_at(scene, position, rng):
     """A configuration whose camera sits at ``position`` looking at the pick point (or None)."""
     P = scene.targets["pick"]
