@@ -10,6 +10,7 @@ marked as such.
 from __future__ import annotations
 
 import pickle
+import re
 from dataclasses import dataclass
 
 import networkx as nx
@@ -105,7 +106,7 @@ def test_lazy_solves_every_pair_restart_solves_and_its_edges_survive_dense_reche
             np.testing.assert_allclose(lazy.waypoints[0], q_a)
             np.testing.assert_allclose(lazy.waypoints[-1], q_b)
             _assert_path_dense(cell, lazy, cell["target"])
-            assert "A* calls" in lazy.summary() and "success=True" in repr(lazy)
+            assert re.search(r"\b\d+ A\* calls?,", lazy.summary()) and "success=True" in repr(lazy)
     assert solved >= 1
 
 

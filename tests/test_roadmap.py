@@ -8,6 +8,7 @@ as such: there, hand-built verdicts are the point of the test.
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass
 
 import networkx as nx
@@ -498,7 +499,9 @@ def test_binpick_command_writes_the_figure_and_the_path(tmp_path, capsys):
             "--no-progress", "--out", str(out), "--roadmap", str(roadmap_file)]
     assert main(argv) == 0
     text = capsys.readouterr().out
-    assert "Dijkstra calls" in text and "trajectories" in text and "roadmap saved" in text
+    assert re.search(r"\b\d+ Dijkstra calls? \(paper: 16\)", text), text
+    assert re.search(r"\b(1 trajectory|\d+ trajectories) \(paper: 3\)", text), text
+    assert "roadmap saved" in text
     path = json.loads((out / "path.json").read_text())
     assert path["success"] and path["trajectories"] == len(path["waypoints"]) - 1 >= 1
     assert all(e["visible"] and e["collision_free"] for e in path["edges"])

@@ -23,6 +23,11 @@ from dvc_pin.errors import BadParameterError, ConfigurationError
 __all__ = ["json_text", "jsonable", "output_folder", "output_file", "parse_numbers"]
 
 
+def counted(n: int, singular: str, plural: str | None = None) -> str:
+    """``"1 trajectory"``, ``"3 trajectories"``: ``n`` and the noun it takes."""
+    return f"{n} {singular if n == 1 else (plural or singular + 's')}"
+
+
 def output_folder(path: Path | str, option: str = "--out") -> Path:
     """``path`` as a folder to write into: refused if it, or a parent, is an existing file.
 

@@ -25,7 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
-from dvc_pin.cli._output import json_text, output_file, output_folder
+from dvc_pin.cli._output import counted, json_text, output_file, output_folder
 from dvc_pin.errors import BadParameterError, RoadmapFileError
 
 
@@ -199,8 +199,9 @@ def run(args: argparse.Namespace) -> int:
     if args.replan != "paper":  # the paper's scheme beside it, on the roadmap as it is (only read)
         paper = Query(roadmap, q_start, q_goal, target, visibility, replan="paper").run()
         print(f"\npaper's scheme (replan='paper'): {'success' if paper.success else 'failed'}, "
-              f"{paper.dijkstra_calls} Dijkstra calls (paper: 16), {paper.n_trajectories} "
-              f"trajectories (paper: 3), {paper.timings['total'] * 1e3:.0f} ms")
+              f"{counted(paper.dijkstra_calls, 'Dijkstra call')} (paper: 16), "
+              f"{counted(paper.n_trajectories, 'trajectory', 'trajectories')} (paper: 3), "
+              f"{paper.timings['total'] * 1e3:.0f} ms")
     options = {"shortcut": not args.no_shortcut} if args.replan == "lazy" else {}
     result = roadmap.plan(q_start, q_goal, target, visibility, replan=args.replan, **options)
     if result.dynamic_vertices and args.roadmap is not None:
@@ -256,7 +257,7 @@ def run(args: argparse.Namespace) -> int:
         print(f"wrote {path_json}")
         return 1
 
-    print(f"\npath: {result.n_trajectories} trajectories (paper: 3), waypoints:")
+    print(f"\npath: {counted(result.n_trajectories, 'trajectory', 'trajectories')} (paper: 3), waypoints:")
     for n, q in zip(result.nodes, result.waypoints, strict=True):
         print(f"  {_name(n):>6} {_fmt_q(q)}")
     print("  edge          visibility (Eq. (1) tests, certified clearance >=)  "
@@ -299,8 +300,8 @@ def _figure(points: np.ndarray, waypoints_px, camera, result, path: Path) -> Non
     ax = fig.add_subplot(1, 1, 1)
     plot_image_trajectory(
         points, camera, ax,
-        title=(f"Target in the image: {result.n_trajectories} trajectories, "
-               f"{result.dijkstra_calls} {'A*' if result.replan == 'lazy' else 'Dijkstra'} calls"),
+        title=(f"Target in the image: {counted(result.n_trajectories, 'trajectory', 'trajectories')}, "
+               + counted(result.dijkstra_calls, "A* call" if result.replan == "lazy" else "Dijkstra call")),
     )
     wp = np.asarray(waypoints_px)
     ax.plot(wp[:, 0], wp[:, 1], "o", color="black", ms=4, label="waypoints", zorder=5)

@@ -186,9 +186,11 @@ class PlanResult:
             length = f"path length {self.path_length:.4f} rad"
             if np.isfinite(self.length_before_shortcut):
                 length += f" (before shortcutting {self.length_before_shortcut:.4f})"
-            lines.append(f"{len(self.waypoints)} waypoints, {self.n_trajectories} segments, {length}")
+            segments = f"{self.n_trajectories} segment{'s' if self.n_trajectories != 1 else ''}"
+            lines.append(f"{len(self.waypoints)} waypoints, {segments}, {length}")
         search = "A*" if self.replan == "lazy" else "Dijkstra"
-        line = (f"{self.dijkstra_calls} {search} calls, {len(self.checked)} edges checked, "
+        calls = f"{self.dijkstra_calls} {search} call{'s' if self.dijkstra_calls != 1 else ''}"
+        line = (f"{calls}, {len(self.checked)} edges checked, "
                 f"{self.edges_rejected} rejected")
         if self.expansions:
             line += f", {self.expansions} expansions"
