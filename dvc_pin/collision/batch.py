@@ -1,0 +1,377 @@
+"""Many segments certified at once: the engine's bisection, level by level.
+
+The per-segment check (:func:`~dvc_pin.certifier.certify` with a provider of
+:mod:`dvc_pin.collision.bounds`) spends most of its time in a few dozen small numpy
+calls made once per bisection piece. :func:`check_batch` runs the same bisection on a
+batch of segments *level-synchronously*: every (segment, piece, pair) *item* open at one
+depth gets its ℓ, its Eq. (1) slack and its verdict in a few array operations over all
+items, and only the work that belongs to one sample stays per sample: one midpoint per
+(segment, piece) with open pairs, its kinematics and placements, and a distance lower
+bound for each of its open pairs (``checker.pair_distances.at``, the per-segment
+check's own, so the same lower bounds: :mod:`dvc_pin.collision.distances`,
+:mod:`dvc_pin.collision.mesh_bounds`).
+
+**The same numbers.** On a piece ``[s_a, s_b]`` of share ``w = s_b − s_a`` of segment
+``i``, an item's ℓ is ``w`` times the segment's config-independent ℓ (``min(C_1 |Δq|,
+C_2 |Δq|)``, :mod:`dvc_pin.collision.pair_travel`); with ``bound="tight"``, for the
+items that fails to pass Eq. (1) (and, with ``try_tight``, nearly passes), the smaller
+of it and the segment bound of
+:meth:`TightProvider._tight_on_piece <dvc_pin.collision.bounds.TightProvider>`: the
+envelope ``E(s) = min(A + T s, B − T s)`` of the radii ``D`` computed at the segment's
+two ends (one batched :meth:`~dvc_pin.travel.body.MotionBounds.radii_of` for the ends
+still without radii), the tent integral with slopes ``w T``, capped by ``r_j``, summed
+with weights ``w |Δq_j|`` over each direction's joints (one matrix product for all the
+pieces in need). The elementwise operations are the provider's, in its order; only the
+sums of the matrix products may be ordered differently by BLAS, so ℓ is the provider's
+to rounding (~1e-16 relative).
+
+**Soundness.** A segment is answered certified only when no item of it is left open:
+each piece's two halves partition it, an item is a pair still open on its piece, and a
+pair is dropped from a piece only where it passed Eq. (1) — which proves it cannot be
+violated there (:mod:`dvc_pin.certifier.engine`) — so every pair passed Eq. (1) on
+every piece of a partition of ``[0, 1]``. The clearances at the ends and midpoints are
+lower bounds (the checker's own), and a segment with an end or a midpoint at or below
+``padding + tolerance`` is not certified. The clearance lower bound is the minimum
+over the closed items of ``(d_a + d_b − ℓ) / 2`` (derived in the engine's module).
+
+**The same verdicts and counts.** Which pieces the bisection makes depends only on the
+tests of the pieces above, and a test only on its piece's ``d_a``, ``d_b`` and ℓ: for a
+segment the engine certifies, the engine (depth first) and the batch (breadth first)
+make the same tree, hence the same Eq. (1) tests, the same distance queries (all pairs
+at both ends, remembered in the endpoint cache or not, as ``CollisionResult.
+distance_queries`` counts them, plus each midpoint's open pairs) and the same clearance
+lower bound. A segment with a failing sample is not certified by either; the counts
+then differ (the engine stops at the first failing sample in depth-first order, the
+batch after the first level that holds one). The cap: a segment is handed to
+``checker.check`` (so its answer is exactly the engine's) when its Eq. (1) tests reach
+``max_evaluations`` while pieces are still open or by its end, or when a midpoint is not
+strictly inside its piece (float resolution). When the batch certifies with ``E <
+max_evaluations`` tests, the engine's running count never reached the cap: it is at
+most ``E`` at every split.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+import pinocchio as pin
+
+from dvc_pin.errors import BadParameterError
+
+if TYPE_CHECKING:
+    from dvc_pin.collision.checker import CollisionChecker
+
+__all__ = ["BATCH_BOUNDS", "check_batch"]
+
+BATCH_BOUNDS = ("tight", "independent")
+"""The bound choices :func:`check_batch` certifies level by level (others: one by one)."""
+
+_OPEN, _FAILED, _FALLBACK = 0, 1, 2
+
+
+def check_batch(checker: CollisionChecker, q_a: Any, q_b: Any) -> np.ndarray:
+    """Certify the segments ``q_a[i] → q_b[i]`` with ``checker``, all at once (see the module).
+
+    Args:
+        checker: the collision checker; with a bound outside :data:`BATCH_BOUNDS`, or a
+            subclass with its own ``check``, each segment is checked by ``checker.check``.
+        q_a: ``(B, nq)`` the segments' starts, within the joint limits.
+        q_b: ``(B, nq)`` their ends.
+
+    Returns:
+        ``(B, 4)`` rows: collision-free as 0/1, Eq. (1) tests, distance queries, and the
+        certified clearance lower bound [m] (NaN unless collision-free) — the numbers
+        ``checker.check`` reports for a segment it certifies (see the module for the
+        others).
+
+    Raises:
+        BadParameterError: ``q_a`` and ``q_b`` hold different numbers of configurations.
+        ConfigurationError: a configuration of the wrong shape, not finite, or outside
+            the joint limits.
+    """
+    from dvc_pin.collision.checker import CollisionChecker
+
+    robot = checker.robot
+    if len(q_a) != len(q_b):
+        raise BadParameterError(
+            f"q_a and q_b must hold as many configurations, got {len(q_a)} and {len(q_b)}"
+        )
+    qa = np.empty((len(q_a), robot.nq))
+    qb = np.empty((len(q_b), robot.nq))
+    for i in range(len(qa)):
+        qa[i] = robot.check_q(q_a[i], within_limits=True, name="q_a")
+        qb[i] = robot.check_q(q_b[i], within_limits=True, name="q_b")
+    plain = type(checker).check is CollisionChecker.check
+    if not plain or checker.bound not in BATCH_BOUNDS or checker.n_channels == 0 or not len(qa):
+        return _one_by_one(checker, qa, qb, np.arange(len(qa)), np.empty((len(qa), 4)))
+    return _Batch(checker, qa, qb).run()
+
+
+def _one_by_one(checker, qa: np.ndarray, qb: np.ndarray, which: np.ndarray, rows: np.ndarray) -> np.ndarray:
+    """``rows[i]`` from ``checker.check`` for each ``i`` in ``which``."""
+    for i in which.tolist():
+        result = checker.check(qa[i], qb[i])
+        rows[i] = (bool(result.collision_free), result.evaluations, result.distance_queries,
+                   result.certificate.clearance_lower_bound)
+    return rows
+
+
+class _Batch:
+    """One batch's state: the segments' constants, counters and the open items of a level."""
+
+    def __init__(self, checker: CollisionChecker, qa: np.ndarray, qb: np.ndarray):
+        self.checker = checker
+        self.qa, self.qb = qa, qb
+        self.dq = qb - qa
+        travel = checker.pair_travel
+        bounds = travel.bounds
+        self.P = P = checker.n_channels
+        self.B = B = len(qa)
+        self.model, self.geometry_model = checker.model, checker.geometry_model
+        self.data, self.geometry_data = checker._scratch()
+        self.at = checker.pair_distances.at
+        self.cache = checker.endpoint_cache
+        self.all_channels = checker._all_channels
+        self.padding = checker.padding
+        self.fail_level = checker.padding + checker.tolerance
+        self.tight = checker.bound == "tight"
+        self.try_tight = checker.try_tight
+        self.max_evaluations = checker.max_evaluations
+        self.steps = steps = np.abs(self.dq)[:, bounds.idx_q]  # (B, n) |Δq_j|
+        ell = steps @ travel.independent_1.T
+        if travel.has_self:
+            ell = np.minimum(ell, steps @ travel.independent_2.T)
+        self.root_ell = ell  # (B, P) config-independent ℓ of each whole segment
+        self.has_self = travel.has_self
+        self.state = np.full(B, _OPEN, dtype=np.int8)
+        self.evaluations = np.zeros(B, dtype=np.int64)
+        self.queries = np.full(B, 2 * P, dtype=np.int64)
+        self.lower = np.full(B, np.inf)
+        if self.tight:
+            G, n = bounds.r_independent.shape
+            self.bounds = bounds
+            self.n = n
+            dirs = travel.directions  # (P, 2) each pair's two directions
+            self.geom_1, self.geom_2 = bounds.dir_geom[dirs[:, 0]], bounds.dir_geom[dirs[:, 1]]
+            self.mask_1, self.mask_2 = bounds.dir_mask[dirs[:, 0]], bounds.dir_mask[dirs[:, 1]]
+            self.r_flat = bounds.r_independent.ravel()
+            self.prismatic_flat = travel.prismatic[travel.flat_joint]
+            self.any_prismatic = travel.any_prismatic
+            self.slope = steps @ bounds.slope_matrix.reshape(G * n, n).T  # (B, G n) the slopes T
+            self.line_a = np.empty((B, G * n))
+            self.line_b = np.empty((B, G * n))
+            self.has_lines = np.zeros(B, dtype=bool)
+
+    # ------------------------------------------------------------------ ends
+    def _ends(self) -> None:
+        """Every pair's distance at each distinct end (remembered ones reused); failing ends."""
+        index: dict[bytes, int] = {}
+        ends = np.empty(2 * self.B, dtype=np.intp)
+        self.entries = entries = []
+        self.configs = configs = []
+        get, add, at = self.cache.get, self.cache.add, self.at
+        for k in range(self.B):
+            for j, q in ((2 * k, self.qa[k]), (2 * k + 1, self.qb[k])):
+                key = q.tobytes()
+                u = index.get(key)
+                if u is None:
+                    u = index[key] = len(entries)
+                    entry = get(key)
+                    if entry is None:
+                        d = at(self.model, self.data, self.geometry_model, self.geometry_data, q,
+                               self.all_channels)
+                        entry = add(key, d)
+                    entries.append(entry)
+                    configs.append(q)
+                ends[j] = u
+        self.end_a, self.end_b = ends[0::2], ends[1::2]
+        self.end_d = end_d = np.array([e.distances for e in entries])  # (U, P)
+        bad = (end_d <= self.fail_level).any(axis=1)
+        self.state[bad[self.end_a] | bad[self.end_b]] = _FAILED
+
+    def _lines(self, seg: np.ndarray) -> None:
+        """The envelope's lines ``A``, ``B`` of segments ``seg`` (their ends' radii, batched)."""
+        seg = np.unique(seg[~self.has_lines[seg]])
+        if not seg.size:
+            return
+        entries = self.entries
+        ends = np.unique(np.concatenate([self.end_a[seg], self.end_b[seg]]))
+        missing = [u for u in ends.tolist() if entries[u].radii is None]
+        if missing:
+            model, data, H = self.model, self.data, []
+            for u in missing:
+                pin.forwardKinematics(model, data, self.configs[u])
+                H.append([M.homogeneous for M in data.oMi])
+            for u, D in zip(missing, self.bounds.radii_of(np.array(H)), strict=True):
+                entries[u].radii = D
+        D_a = np.array([entries[u].radii.ravel() for u in self.end_a[seg].tolist()])
+        D_b = np.array([entries[u].radii.ravel() for u in self.end_b[seg].tolist()])
+        slope = self.slope[seg]
+        self.line_a[seg] = D_a + slope * 1e-9 + 1e-10
+        self.line_b[seg] = D_b + slope * (1.0 + 1e-9) + 1e-10
+        self.has_lines[seg] = True
+
+    # ------------------------------------------------------------------ bound
+    def _tighten(self, ell, need, it_piece, it_ch, w, pc_seg, pc_s0, pc_s1) -> None:
+        """``ell`` of the ``need`` items lowered to the tight segment bound where smaller (in place)."""
+        ni = np.flatnonzero(need)
+        item_piece = it_piece[ni]
+        first = np.empty(ni.size, dtype=bool)
+        first[0] = True
+        np.not_equal(item_piece[1:], item_piece[:-1], out=first[1:])
+        pieces = item_piece[first]
+        row = np.cumsum(first) - 1
+        seg = pc_seg[pieces]
+        self._lines(seg)
+        A, B, T = self.line_a[seg], self.line_b[seg], self.slope[seg]
+        s0, s1 = pc_s0[pieces][:, None], pc_s1[pieces][:, None]
+        Ts = T * s0
+        E_a = A + Ts
+        np.minimum(E_a, B - Ts, out=E_a)
+        Ts = T * s1
+        E_b = A + Ts
+        np.minimum(E_b, B - Ts, out=E_b)
+        t = T * (s1 - s0)
+        t += 1e-12
+        h = E_b - E_a
+        np.maximum(h, -t, out=h)
+        np.minimum(h, t, out=h)
+        h *= h
+        np.subtract(t * t, h, out=h)
+        h /= 4.0 * t
+        radius = E_a + E_b
+        radius *= 0.5
+        radius += h
+        np.minimum(radius, self.r_flat, out=radius)
+        if self.any_prismatic:
+            radius[:, self.prismatic_flat] = 1.0
+        # each direction's sum over its joints: one geometry's n radii, masked, times w |Δq_j|
+        radius = radius.reshape(pieces.size, -1, self.n)
+        c = it_ch[ni]
+        weights = self.steps[seg][row]
+        tight = np.einsum("ij,ij->i", radius[row, self.geom_1[c]], weights * self.mask_1[c])
+        if self.has_self:
+            np.minimum(tight, np.einsum("ij,ij->i", radius[row, self.geom_2[c]], weights * self.mask_2[c]),
+                       out=tight)
+        tight *= w[ni]
+        ell[ni] = np.minimum(ell[ni], tight)
+
+    # ------------------------------------------------------------------ run
+    def run(self) -> np.ndarray:
+        """The rows (see :func:`check_batch`)."""
+        self._ends()
+        P, state = self.P, self.state
+        live = np.flatnonzero(state == _OPEN)
+        it_seg = np.repeat(live, P)
+        it_ch = np.tile(np.arange(P), live.size)
+        it_piece = np.repeat(np.arange(live.size), P)
+        it_da = self.end_d[self.end_a[it_seg], it_ch]
+        it_db = self.end_d[self.end_b[it_seg], it_ch]
+        pc_seg, pc_s0, pc_s1 = live, np.zeros(live.size), np.ones(live.size)
+        padding, two_t = self.padding, 2.0 * self.padding
+        while it_seg.size:
+            w = (pc_s1 - pc_s0)[it_piece]
+            ell = self.root_ell[it_seg, it_ch] * w
+            if self.tight:
+                room = it_da + it_db
+                if padding:
+                    room -= two_t
+                need = ell >= room
+                if self.try_tight:
+                    need &= room > self.try_tight * ell
+                if need.any():
+                    self._tighten(ell, need, it_piece, it_ch, w, pc_seg, pc_s0, pc_s1)
+            slack = it_da + it_db
+            if two_t:
+                slack -= two_t
+            slack -= ell
+            closed = slack > 0.0
+            self.evaluations += np.bincount(it_seg, minlength=self.B)
+            np.minimum.at(self.lower, it_seg[closed], 0.5 * slack[closed] + padding)
+            keep = ~closed
+            if not keep.any():
+                break
+            # the cap, and float resolution: such segments go to the engine
+            open_seg = np.zeros(self.B, dtype=bool)
+            open_seg[it_seg[keep]] = True
+            state[open_seg & (self.evaluations >= self.max_evaluations) & (state == _OPEN)] = _FALLBACK
+            s_mid = 0.5 * (pc_s0 + pc_s1)
+            open_piece = np.zeros(pc_seg.size, dtype=bool)
+            open_piece[it_piece[keep]] = True
+            worn = open_piece & ~((pc_s0 < s_mid) & (s_mid < pc_s1))
+            state[pc_seg[worn]] = _FALLBACK
+            keep &= state[it_seg] == _OPEN
+            if not keep.any():
+                break
+            kp = it_piece[keep]
+            first = np.empty(kp.size, dtype=bool)
+            first[0] = True
+            np.not_equal(kp[1:], kp[:-1], out=first[1:])
+            starts = np.flatnonzero(first)
+            pieces = kp[starts]
+            counts = np.diff(np.append(starts, kp.size))
+            seg = pc_seg[pieces]
+            chans = it_ch[keep]
+            d_mid = self._samples(seg, s_mid[pieces], chans, starts, counts)
+            # children: the open items of segments still open, on both halves
+            rank = np.cumsum(first) - 1
+            alive = state[it_seg[keep]] == _OPEN
+            K = pieces.size
+            k_seg, k_ch = it_seg[keep][alive], chans[alive]
+            k_rank, k_mid = rank[alive], d_mid[alive]
+            it_seg = np.concatenate([k_seg, k_seg])
+            it_ch = np.concatenate([k_ch, k_ch])
+            it_piece = np.concatenate([k_rank, k_rank + K])
+            it_da = np.concatenate([it_da[keep][alive], k_mid])
+            it_db = np.concatenate([k_mid, it_db[keep][alive]])
+            pc_seg = np.concatenate([seg, seg])
+            pc_s0 = np.concatenate([pc_s0[pieces], s_mid[pieces]])
+            pc_s1 = np.concatenate([s_mid[pieces], pc_s1[pieces]])
+        return self._rows()
+
+    def _samples(self, seg, s_mid, chans, starts, counts) -> np.ndarray:
+        """The open pairs' distances at each piece's midpoint; a failing one fails its segment.
+
+        A midpoint with every pair open is looked up in and added to the endpoint cache,
+        as the provider does.
+        """
+        Q = self.qa[seg] + s_mid[:, None] * self.dq[seg]
+        out = np.zeros(chans.size)
+        state, queries, fail_level, P = self.state, self.queries, self.fail_level, self.P
+        model, data, gm, gd, at = self.model, self.data, self.geometry_model, self.geometry_data, self.at
+        get, add = self.cache.get, self.cache.add
+        for k, (i, start, count) in enumerate(zip(seg.tolist(), starts.tolist(), counts.tolist(),
+                                                   strict=True)):
+            if state[i]:
+                continue
+            end = start + count
+            q = Q[k]
+            if count == P:
+                key = q.tobytes()
+                entry = get(key)
+                if entry is None:
+                    d = at(model, data, gm, gd, q, chans[start:end])
+                    add(key, d)
+                else:
+                    d = entry.distances
+            else:
+                d = at(model, data, gm, gd, q, chans[start:end])
+            out[start:end] = d
+            queries[i] += count
+            if d.min() <= fail_level:
+                state[i] = _FAILED
+        return out
+
+    def _rows(self) -> np.ndarray:
+        """The rows; the capped segments checked again one by one."""
+        state = self.state
+        state[(state == _OPEN) & (self.evaluations >= self.max_evaluations)] = _FALLBACK
+        free = state == _OPEN
+        rows = np.empty((self.B, 4))
+        rows[:, 0] = free
+        rows[:, 1] = self.evaluations
+        rows[:, 2] = self.queries
+        rows[:, 3] = np.where(free, self.lower, np.nan)
+        return _one_by_one(self.checker, self.qa, self.qb, np.flatnonzero(state == _FALLBACK), rows)
+
