@@ -20,10 +20,10 @@ of it and the segment bound of
 envelope ``E(s) = min(A + T s, B − T s)`` of the radii ``D`` computed at the segment's
 two ends (one batched :meth:`~dvc_pin.travel.body.MotionBounds.radii_of` for the ends
 still without radii), the tent integral with slopes ``w T``, capped by ``r_j``, summed
-with weights ``w |Δq_j|`` over each direction's joints (one matrix product for all the
-pieces in need). The elementwise operations are the provider's, in its order; only the
-sums of the matrix products may be ordered differently by BLAS, so ℓ is the provider's
-to rounding (~1e-16 relative).
+with weights ``w |Δq_j|`` over each direction's joints (one geometry's ``n`` radii,
+gathered for the items in need). The elementwise operations are the provider's, in its
+order; only the sums over the joints may be ordered differently (the provider's is a
+BLAS product), so ℓ is the provider's to rounding (~1e-16 relative).
 
 **Soundness.** A segment is answered certified only when no item of it is left open:
 each piece's two halves partition it, an item is a pair still open on its piece, and a
@@ -57,6 +57,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import pinocchio as pin
 
+from dvc_pin.collision.cache import EndpointEntry
 from dvc_pin.errors import BadParameterError
 
 if TYPE_CHECKING:
@@ -97,15 +98,26 @@ def check_batch(checker: CollisionChecker, q_a: Any, q_b: Any) -> np.ndarray:
         raise BadParameterError(
             f"q_a and q_b must hold as many configurations, got {len(q_a)} and {len(q_b)}"
         )
-    qa = np.empty((len(q_a), robot.nq))
-    qb = np.empty((len(q_b), robot.nq))
-    for i in range(len(qa)):
-        qa[i] = robot.check_q(q_a[i], within_limits=True, name="q_a")
-        qb[i] = robot.check_q(q_b[i], within_limits=True, name="q_b")
+    qa, qb = _checked(robot, q_a, "q_a"), _checked(robot, q_b, "q_b")
     plain = type(checker).check is CollisionChecker.check
     if not plain or checker.bound not in BATCH_BOUNDS or checker.n_channels == 0 or not len(qa):
         return _one_by_one(checker, qa, qb, np.arange(len(qa)), np.empty((len(qa), 4)))
     return _Batch(checker, qa, qb).run()
+
+
+def _checked(robot, qs: Any, name: str) -> np.ndarray:
+    """``qs`` as a ``(B, nq)`` float array within the joint limits (else ``check_q``'s error)."""
+    try:
+        arr = np.array(qs, dtype=float)
+    except (TypeError, ValueError):
+        arr = None
+    if arr is not None and arr.ndim == 2 and arr.shape[1] == robot.nq:
+        lower, upper = robot.model.lowerPositionLimit - 1e-9, robot.model.upperPositionLimit + 1e-9
+        if np.isfinite(arr).all() and (arr >= lower).all() and (arr <= upper).all():
+            return arr
+    if arr is not None and arr.shape == (0,):
+        return np.empty((0, robot.nq))
+    return np.array([robot.check_q(q, within_limits=True, name=f"{name}[{i}]") for i, q in enumerate(qs)])
 
 
 def _one_by_one(checker, qa: np.ndarray, qb: np.ndarray, which: np.ndarray, rows: np.ndarray) -> np.ndarray:
@@ -168,8 +180,9 @@ class _Batch:
         """Every pair's distance at each distinct end (remembered ones reused); failing ends."""
         index: dict[bytes, int] = {}
         ends = np.empty(2 * self.B, dtype=np.intp)
-        self.entries = entries = []
-        self.configs = configs = []
+        self.entries: list[EndpointEntry] = []
+        self.configs: list[np.ndarray] = []
+        entries, configs = self.entries, self.configs
         get, add, at = self.cache.get, self.cache.add, self.at
         for k in range(self.B):
             for j, q in ((2 * k, self.qa[k]), (2 * k + 1, self.qb[k])):
@@ -187,7 +200,7 @@ class _Batch:
                 ends[j] = u
         self.end_a, self.end_b = ends[0::2], ends[1::2]
         self.end_d = end_d = np.array([e.distances for e in entries])  # (U, P)
-        bad = (end_d <= self.fail_level).any(axis=1)
+        bad = np.any(end_d <= self.fail_level, axis=1)
         self.state[bad[self.end_a] | bad[self.end_b]] = _FAILED
 
     def _lines(self, seg: np.ndarray) -> None:
@@ -337,30 +350,25 @@ class _Batch:
         as the provider does.
         """
         Q = self.qa[seg] + s_mid[:, None] * self.dq[seg]
-        out = np.zeros(chans.size)
-        state, queries, fail_level, P = self.state, self.queries, self.fail_level, self.P
+        out = np.empty(chans.size)
+        P = self.P
         model, data, gm, gd, at = self.model, self.data, self.geometry_model, self.geometry_data, self.at
         get, add = self.cache.get, self.cache.add
-        for k, (i, start, count) in enumerate(zip(seg.tolist(), starts.tolist(), counts.tolist(),
-                                                   strict=True)):
-            if state[i]:
-                continue
+        for q, start, count in zip(Q, starts.tolist(), counts.tolist(), strict=True):
             end = start + count
-            q = Q[k]
             if count == P:
                 key = q.tobytes()
                 entry = get(key)
                 if entry is None:
-                    d = at(model, data, gm, gd, q, chans[start:end])
+                    out[start:end] = d = at(model, data, gm, gd, q, chans[start:end])
                     add(key, d)
                 else:
-                    d = entry.distances
+                    out[start:end] = entry.distances
             else:
-                d = at(model, data, gm, gd, q, chans[start:end])
-            out[start:end] = d
-            queries[i] += count
-            if d.min() <= fail_level:
-                state[i] = _FAILED
+                out[start:end] = at(model, data, gm, gd, q, chans[start:end])
+        np.add.at(self.queries, seg, counts)
+        failed = seg[np.minimum.reduceat(out, starts) <= self.fail_level]
+        self.state[failed] = _FAILED
         return out
 
     def _rows(self) -> np.ndarray:

@@ -84,6 +84,7 @@ import pinocchio as pin
 from dvc_pin._checks import as_bool
 from dvc_pin.certifier import certify
 from dvc_pin.certifier.reasons import collision_reason
+from dvc_pin.collision.batch import check_batch
 from dvc_pin.collision.bounds import PROVIDERS
 from dvc_pin.collision.cache import CACHE_SIZE, EndpointCache
 from dvc_pin.collision.distances import PairDistances, new_geometry_data
@@ -328,6 +329,15 @@ class CollisionChecker:
         witness = None if w is None else CollisionWitness(w.s, w.q, self.pair_names[w.channel], w.clearance)
         reason = collision_reason(cert.outcome, np.inf if w is None else w.clearance, self.padding)
         return CollisionResult(cert.certified, cert.evaluations, queries, witness, reason, cert, computed)
+
+    def check_many(self, q_a: Any, q_b: Any) -> np.ndarray:
+        """Certify the segments ``q_a[i] → q_b[i]`` all at once, level by level.
+
+        Returns ``(B, 4)`` rows (collision-free 0/1, Eq. (1) tests, distance queries,
+        certified clearance lower bound or NaN): for every segment :meth:`check`
+        certifies, its numbers; see :mod:`dvc_pin.collision.batch`.
+        """
+        return check_batch(self, q_a, q_b)
 
     def check_path(self, waypoints: Any) -> list[CollisionResult]:
         """Check each segment of a path; stops after the first that is not free."""

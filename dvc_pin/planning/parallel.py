@@ -41,7 +41,7 @@ from typing import Any
 
 import numpy as np
 
-from dvc_pin.planning.protocols import CollisionChecking, clearance_lower_bound
+from dvc_pin.planning.protocols import ChecksMany, CollisionChecking, clearance_lower_bound
 
 __all__ = ["CHUNK", "SerialExecutor", "certify_edges", "check_segments"]
 
@@ -63,10 +63,17 @@ class SerialExecutor(cf.Executor):
 def check_segments(checker: CollisionChecking, q_a: np.ndarray, q_b: np.ndarray) -> np.ndarray:
     """Certify segments ``q_a[i] → q_b[i]``.
 
+    A checker that can certify many segments in one call (:class:`ChecksMany`, e.g. a
+    :class:`~dvc_pin.collision.CollisionChecker`, level by level:
+    :mod:`dvc_pin.collision.batch`) gets the whole chunk at once; any other is called
+    per segment.
+
     Returns:
         One row per segment: (collision_free as 0/1, evaluations, distance queries,
-        min clearance [m] or nan).
+        certified clearance lower bound [m] or nan).
     """
+    if isinstance(checker, ChecksMany):
+        return np.asarray(checker.check_many(q_a, q_b), dtype=float).reshape(len(q_a), 4)
     out = np.empty((len(q_a), 4))
     for i in range(len(q_a)):
         result = checker.check(q_a[i], q_b[i])

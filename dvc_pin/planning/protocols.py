@@ -4,8 +4,8 @@ The roadmap works with any objects that offer these methods and attributes (stru
 typing, :class:`typing.Protocol`): :class:`~dvc_pin.collision.CollisionChecker` and
 :class:`~dvc_pin.visibility.VisibilityChecker` do, and so may a test double or a baseline
 that checks by dense sampling. Nothing here is looked up by name at run time except
-the one optional capability, :class:`ReportsClearance` (``isinstance`` on a
-``runtime_checkable`` protocol).
+the two optional capabilities, :class:`ReportsClearance` and :class:`ChecksMany`
+(``isinstance`` on a ``runtime_checkable`` protocol).
 
 Soundness rests on the checkers: the planner returns a path only if every edge of it
 got ``collision_free`` and ``visible`` True from them, so a checker must answer True
@@ -25,6 +25,7 @@ if TYPE_CHECKING:
 
 __all__ = [
     "CertificateLike",
+    "ChecksMany",
     "CollisionChecking",
     "ReportsClearance",
     "Sampler",
@@ -98,6 +99,20 @@ class ReportsClearance(Protocol):
 
     def clearance(self, q: np.ndarray) -> tuple[float, tuple[str, str] | None]:
         """Smallest distance over the pairs at ``q`` [m] and that pair's names."""
+        ...
+
+
+@runtime_checkable
+class ChecksMany(Protocol):
+    """Optional: a collision checker that certifies many segments in one call.
+
+    Used by :func:`~dvc_pin.planning.parallel.check_segments` for a chunk of candidate
+    edges. Its rows must be those a loop over ``check`` gives for every segment it
+    certifies (verdict, counts, clearance bound), and "not certified" for the others.
+    """
+
+    def check_many(self, q_a: np.ndarray, q_b: np.ndarray) -> np.ndarray:
+        """``(B, 4)`` rows: free 0/1, Eq. (1) tests, distance queries, clearance bound [m] or nan."""
         ...
 
 

@@ -1,0 +1,184 @@
+"""Many segments certified at once (dvc_pin/collision/batch.py) against the per-segment check.
+
+For every segment the per-segment check certifies, the batch must report the same
+verdict, Eq. (1) tests, distance queries and clearance lower bound; for every other,
+"not certified". Certified segments also pass a dense re-check on the checker's own
+geometry; capped segments get the per-segment answer exactly; threads and
+``check_segments`` give the same rows.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+import pytest
+from _geometry import configurations_in_volume
+from _threads import race
+
+from dvc_pin import CollisionChecker, load_scene
+from dvc_pin.errors import BadParameterError, ConfigurationError
+from dvc_pin.planning.parallel import check_segments
+
+_NEAR_BIN_SPREAD = np.array([0.7, 0.5, 0.6, 1.5, 0.9, 1.5])  # [rad] about 'approach'
+
+
+def _rows_one_by_one(checker, qa, qb):
+    out = []
+    for a, b in zip(qa, qb, strict=True):
+        r = checker.check(a, b)
+        out.append((r.collision_free, r.evaluations, r.distance_queries, r.clearance_lower_bound))
+    return np.array(out, dtype=float)
+
+
+def _bin_segments(n, seed):
+    scene = load_scene("bin_picking")
+    checker = CollisionChecker(scene.robot, scene)  # self-collision on: the default
+    qs = configurations_in_volume(scene, checker, np.random.default_rng(seed), 2 * n, _NEAR_BIN_SPREAD)
+    return scene, checker, qs[::2], qs[1::2]
+
+
+def _ur5_segments(n, seed, geometry):
+    scene = load_scene("ur5_boxes")
+    robot = scene.robot
+    checker = CollisionChecker(robot, scene, self_collision=True, geometry=geometry)
+    rng = np.random.default_rng(seed)
+    qa, qb = [], []
+    while len(qa) < n:
+        a = robot.random_configuration(rng)
+        b = np.clip(a + rng.normal(0, 0.5, robot.nq), robot.lower, robot.upper)
+        if checker.is_valid(a) and checker.is_valid(b):
+            qa.append(a)
+            qb.append(b)
+    return scene, checker, np.array(qa), np.array(qb)
+
+
+def _dense_free(checker, q_a, q_b, n=2001):
+    """No pair collides at ``n`` evenly spaced configurations (coal's exact test, own geometry)."""
+    model, data, gm, gd = checker.model, checker.data, checker.geometry_model, checker.geometry_data
+    return not any(pin.computeCollisions(model, data, gm, gd, q_a + s * (q_b - q_a), True)
+                   for s in np.linspace(0.0, 1.0, n))
+
+
+def _dense_min_distance(checker, q_a, q_b, n=2001):
+    """The smallest exact pair distance at ``n`` evenly spaced configurations [m]."""
+    model, data, gm, gd = checker.model, checker.data, checker.geometry_model, checker.geometry_data
+    lowest = np.inf
+    for s in np.linspace(0.0, 1.0, n):
+        pin.computeDistances(model, data, gm, gd, q_a + s * (q_b - q_a))
+        lowest = min(lowest, min(r.min_distance for r in gd.distanceResults))
+    return lowest
+
+
+def _assert_agree(batch, one):
+    """Same verdicts; for the certified, same counts and the same clearance bound."""
+    np.testing.assert_array_equal(batch[:, 0], one[:, 0])
+    free = one[:, 0] == 1
+    np.testing.assert_array_equal(batch[free, 1:3], one[free, 1:3])
+    np.testing.assert_allclose(batch[free, 3], one[free, 3], rtol=0, atol=1e-9)
+    assert np.isnan(batch[~free, 3]).all()
+    return free
+
+
+@pytest.mark.parametrize(
+    ("cell", "n", "n_dense"),
+    [("bin", 200, 6), ("ur5 mesh", 80, 3), ("ur5 hull", 120, 5)],
+)
+def test_the_batch_gives_the_per_segment_answers(cell, n, n_dense):
+    if cell == "bin":
+        _, checker, qa, qb = _bin_segments(n, 31)
+    else:
+        _, checker, qa, qb = _ur5_segments(n, 32, cell.split()[1])
+    batch = checker.check_many(qa, qb)  # ends not yet known
+    one = _rows_one_by_one(checker, qa, qb)
+    free = _assert_agree(batch, one)
+    assert 0 < free.sum() < n, free.sum()  # both kinds of verdict occur
+    np.testing.assert_array_equal(checker.check_many(qa, qb), batch)  # ends known: same rows
+    for i in np.flatnonzero(free)[:n_dense]:
+        assert _dense_free(checker, qa[i], qb[i]), (qa[i], qb[i])
+        if cell == "ur5 hull":  # the clearance bound holds at every dense sample
+            assert 0.0 < batch[i, 3] <= _dense_min_distance(checker, qa[i], qb[i]) + 1e-12
+
+
+def test_a_collision_at_an_end_or_only_inside_is_not_certified():
+    scene, checker, qa, qb = _bin_segments(40, 33)
+    rng = np.random.default_rng(4)
+    robot = scene.robot
+    inside = None  # two free ends whose straight motion collides in between
+    for a, b in zip(qa, qb, strict=True):
+        result = checker.check(a, b)
+        if result.reason == "collision" and checker.in_collision(result.witness.q):
+            inside = (a, b)
+            break
+    assert inside is not None
+    assert checker.is_valid(inside[0]) and checker.is_valid(inside[1])
+    while True:  # a configuration in collision
+        bad = np.clip(qa[0] + rng.normal(0, 1.0, robot.nq), robot.lower, robot.upper)
+        if checker.in_collision(bad):
+            break
+    free = _rows_one_by_one(checker, qa[:6], qb[:6])
+    A = np.array([inside[0], bad, qa[1], *qa[:6]])
+    B = np.array([inside[1], qb[1], bad, *qb[:6]])
+    rows = checker.check_many(A, B)
+    assert (rows[:3, 0] == 0).all() and np.isnan(rows[:3, 3]).all()
+    np.testing.assert_array_equal(rows[1:3, 1:3], [[0, 2 * checker.n_channels]] * 2)  # ended at an end
+    _assert_agree(rows[3:], free)  # the other segments of the batch are not affected
+
+
+def test_segments_at_the_cap_get_the_per_segment_answer_exactly():
+    scene = load_scene("bin_picking")
+    _, base, qa, qb = _bin_segments(40, 34)
+    checker = CollisionChecker(scene.robot, scene, max_evaluations=150)
+    one = _rows_one_by_one(checker, qa, qb)
+    capped = np.array([checker.check(a, b).reason == "evaluation cap reached"
+                       for a, b in zip(qa, qb, strict=True)])
+    assert capped.sum() >= 3, capped.sum()
+    batch = checker.check_many(qa, qb)
+    _assert_agree(batch, one)
+    np.testing.assert_array_equal(batch[capped], one[capped])
+    tiny = CollisionChecker(scene.robot, scene, max_evaluations=1)  # every segment falls back
+    np.testing.assert_array_equal(tiny.check_many(qa, qb), _rows_one_by_one(tiny, qa, qb))
+
+
+def test_other_bounds_and_subclasses_are_checked_one_by_one():
+    scene, _, qa, qb = _bin_segments(12, 35)
+    for bound in ("independent", "exact"):
+        checker = CollisionChecker(scene.robot, scene, bound=bound)
+        _assert_agree(checker.check_many(qa, qb), _rows_one_by_one(checker, qa, qb))
+
+    class Counting(CollisionChecker):
+        calls = 0
+
+        def check(self, q_a, q_b, *, record=False):
+            type(self).calls += 1
+            return super().check(q_a, q_b, record=record)
+
+    counting = Counting(scene.robot, scene)
+    counting.check_many(qa, qb)
+    assert Counting.calls == len(qa)  # its own check was used
+
+
+def test_threads_give_the_serial_rows_and_check_segments_uses_the_batch():
+    _, checker, qa, qb = _bin_segments(48, 36)
+    serial = CollisionChecker(checker.robot, checker.scene).check_many(qa, qb)
+    got: dict[int, np.ndarray] = {}
+
+    def work(k):
+        got[k] = checker.check_many(qa[k::2], qb[k::2]) if k < 2 else checker.check_many(qa, qb)
+
+    race(work, 4)
+    np.testing.assert_array_equal(got[2], serial)
+    np.testing.assert_array_equal(got[3], serial)
+    np.testing.assert_array_equal(got[0], serial[0::2])
+    np.testing.assert_array_equal(got[1], serial[1::2])
+    np.testing.assert_array_equal(check_segments(checker, qa, qb), serial)
+
+
+def test_bad_batches_are_rejected_with_the_reason():
+    _, checker, qa, qb = _bin_segments(3, 37)
+    with pytest.raises(BadParameterError, match="as many configurations"):
+        checker.check_many(qa, qb[:2])
+    far = qb.copy()
+    far[1, 0] = 100.0
+    with pytest.raises(ConfigurationError, match=r"q_b\[1\]"):
+        checker.check_many(qa, far)
+    assert checker.check_many(qa[:0], qb[:0]).shape == (0, 4)
