@@ -14,7 +14,7 @@ check's own, so the same lower bounds: :mod:`dvc_pin.collision.distances`,
 **The same numbers.** On a piece ``[s_a, s_b]`` of share ``w = s_b − s_a`` of segment
 ``i``, an item's ℓ is ``w`` times the segment's config-independent ℓ (``min(C_1 |Δq|,
 C_2 |Δq|)``, :mod:`dvc_pin.collision.pair_travel`); with ``bound="tight"``, for the
-items that fails to pass Eq. (1) (and, with ``try_tight``, nearly passes), the smaller
+items where that fails Eq. (1) (and, with ``try_tight``, nearly passes), the smaller
 of it and the segment bound of
 :meth:`TightProvider._tight_on_piece <dvc_pin.collision.bounds.TightProvider>`: the
 envelope ``E(s) = min(A + T s, B − T s)`` of the radii ``D`` computed at the segment's
