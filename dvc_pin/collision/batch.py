@@ -20,8 +20,8 @@ of it and the segment bound of
 envelope ``E(s) = min(A + T s, B − T s)`` of the radii ``D`` computed at the segment's
 two ends (one batched :meth:`~dvc_pin.travel.body.MotionBounds.radii_of` for the ends
 still without radii), the tent integral with slopes ``w T``, capped by ``r_j``, summed
-with weights ``w |Δq_j|`` over each direction's joints (one geometry's ``n`` radii,
-gathered for the items in need). The elementwise operations are the provider's, in its
+with weights ``w |Δq_j|`` over each direction's joints (one geometry's ``n`` radii, for
+every direction of every piece in need at once). The elementwise operations are the provider's, in its
 order; only the sums over the joints may be ordered differently (the provider's is a
 BLAS product), so ℓ is the provider's to rounding (~1e-16 relative).
 
@@ -164,9 +164,8 @@ class _Batch:
             G, n = bounds.r_independent.shape
             self.bounds = bounds
             self.n = n
-            dirs = travel.directions  # (P, 2) each pair's two directions
-            self.geom_1, self.geom_2 = bounds.dir_geom[dirs[:, 0]], bounds.dir_geom[dirs[:, 1]]
-            self.mask_1, self.mask_2 = bounds.dir_mask[dirs[:, 0]], bounds.dir_mask[dirs[:, 1]]
+            self.dir_1, self.dir_2 = travel.directions[:, 0], travel.directions[:, 1]
+            self.dir_geom, self.dir_mask = bounds.dir_geom, bounds.dir_mask
             self.r_flat = bounds.r_independent.ravel()
             self.prismatic_flat = travel.prismatic[travel.flat_joint]
             self.any_prismatic = travel.any_prismatic
@@ -259,14 +258,14 @@ class _Batch:
         np.minimum(radius, self.r_flat, out=radius)
         if self.any_prismatic:
             radius[:, self.prismatic_flat] = 1.0
-        # each direction's sum over its joints: one geometry's n radii, masked, times w |Δq_j|
-        radius = radius.reshape(pieces.size, -1, self.n)
+        # each direction's sum over its joints (one geometry's n radii, masked), times w |Δq_j|
+        radius = radius.reshape(pieces.size, -1, self.n)[:, self.dir_geom]  # (pieces, directions, n)
+        radius *= self.dir_mask * self.steps[seg][:, None, :]
+        sums = radius.sum(axis=2)  # (pieces, directions)
         c = it_ch[ni]
-        weights = self.steps[seg][row]
-        tight = np.einsum("ij,ij->i", radius[row, self.geom_1[c]], weights * self.mask_1[c])
+        tight = sums[row, self.dir_1[c]]
         if self.has_self:
-            np.minimum(tight, np.einsum("ij,ij->i", radius[row, self.geom_2[c]], weights * self.mask_2[c]),
-                       out=tight)
+            np.minimum(tight, sums[row, self.dir_2[c]], out=tight)
         tight *= w[ni]
         ell[ni] = np.minimum(ell[ni], tight)
 
