@@ -6,6 +6,8 @@
 - :mod:`~dvc_pin.collision.pair_travel`: the per-pair data of the travel bounds ℓ;
 - :mod:`~dvc_pin.collision.provider` and :mod:`~dvc_pin.collision.bounds`: the per-check
   provider for the engine, one class per bound choice;
+- :mod:`~dvc_pin.collision.batch`: many segments at once, level by level
+  (:meth:`CollisionChecker.check_many`);
 - :mod:`~dvc_pin.collision.cache`: the remembered segment ends;
 - :mod:`~dvc_pin.collision.results`: :class:`CollisionResult`, :class:`CollisionWitness`.
 """
