@@ -182,3 +182,19 @@ def test_bad_batches_are_rejected_with_the_reason():
     with pytest.raises(ConfigurationError, match=r"q_b\[1\]"):
         checker.check_many(qa, far)
     assert checker.check_many(qa[:0], qb[:0]).shape == (0, 4)
+
+
+@pytest.mark.parametrize("cell", ["bin", "ur5 hull"])
+def test_distances_at_many_configurations_are_those_at_each(cell):
+    if cell == "bin":
+        _, checker, qa, _ = _bin_segments(20, 38)
+    else:
+        _, checker, qa, _ = _ur5_segments(20, 39, "hull")
+    distances = checker.pair_distances
+    rng = np.random.default_rng(6)
+    lists = [np.sort(rng.choice(checker.n_channels, int(rng.integers(1, checker.n_channels)),
+                                replace=False)).tolist() for _ in qa]
+    args = (checker.model, checker.data, checker.geometry_model, checker.geometry_data)
+    many = distances.at_many(*args, qa, lists)
+    each = np.concatenate([distances.at(*args, q, np.array(c)) for q, c in zip(qa, lists, strict=True)])
+    np.testing.assert_array_equal(many, each)

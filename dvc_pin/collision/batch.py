@@ -7,8 +7,8 @@ batch of segments *level-synchronously*: every (segment, piece, pair) *item* ope
 depth gets its ℓ, its Eq. (1) slack and its verdict in a few array operations over all
 items, and only the work that belongs to one sample stays per sample: one midpoint per
 (segment, piece) with open pairs, its kinematics and placements, and a distance lower
-bound for each of its open pairs (``checker.pair_distances.at``, the per-segment
-check's own, so the same lower bounds: :mod:`dvc_pin.collision.distances`,
+bound for each of its open pairs (``checker.pair_distances.at`` or its ``at_many``, the
+per-segment check's own, so the same lower bounds: :mod:`dvc_pin.collision.distances`,
 :mod:`dvc_pin.collision.mesh_bounds`).
 
 **The same numbers.** On a piece ``[s_a, s_b]`` of share ``w = s_b − s_a`` of segment
@@ -345,26 +345,21 @@ class _Batch:
     def _samples(self, seg, s_mid, chans, starts, counts) -> np.ndarray:
         """The open pairs' distances at each piece's midpoint; a failing one fails its segment.
 
-        A midpoint with every pair open is looked up in and added to the endpoint cache,
-        as the provider does.
+        One ``at_many`` call for the level where the checker's distances have one
+        (:class:`~dvc_pin.collision.distances.PairDistances`), else ``at`` per midpoint.
         """
         Q = self.qa[seg] + s_mid[:, None] * self.dq[seg]
-        out = np.empty(chans.size)
-        P = self.P
-        model, data, gm, gd, at = self.model, self.data, self.geometry_model, self.geometry_data, self.at
-        get, add = self.cache.get, self.cache.add
-        for q, start, count in zip(Q, starts.tolist(), counts.tolist(), strict=True):
-            end = start + count
-            if count == P:
-                key = q.tobytes()
-                entry = get(key)
-                if entry is None:
-                    out[start:end] = d = at(model, data, gm, gd, q, chans[start:end])
-                    add(key, d)
-                else:
-                    out[start:end] = entry.distances
-            else:
-                out[start:end] = at(model, data, gm, gd, q, chans[start:end])
+        model, data, gm, gd = self.model, self.data, self.geometry_model, self.geometry_data
+        ends = (starts + counts).tolist()
+        lists = chans.tolist()
+        per_piece = [lists[a:b] for a, b in zip(starts.tolist(), ends, strict=True)]
+        at_many = getattr(self.checker.pair_distances, "at_many", None)
+        if at_many is not None:
+            out = at_many(model, data, gm, gd, Q, per_piece)
+        else:
+            at = self.at
+            out = np.concatenate([at(model, data, gm, gd, q, np.array(c, dtype=np.intp))
+                                  for q, c in zip(Q, per_piece, strict=True)])
         np.add.at(self.queries, seg, counts)
         failed = seg[np.minimum.reduceat(out, starts) <= self.fail_level]
         self.state[failed] = _FAILED

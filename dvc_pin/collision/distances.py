@@ -132,6 +132,8 @@ class PairDistances:
         self.gjk_gap = np.where(closed, 0.0, GJK_GAP)
         self.rounding = np.where(closed, ROUNDING, 0.0)
         self._gaps: list[float] = self.gjk_gap.tolist()
+        self._gaps_array = self.gjk_gap.copy()
+        self._margins_array = self.rounding.copy()
         self._margins: list[float] = self.rounding.tolist()
 
     def at(
@@ -157,3 +159,27 @@ class PairDistances:
             - (gaps[c] / (r if r > floor else floor) + margins[c])
             for c in channels.tolist()
         ])
+
+    def at_many(
+        self,
+        model: pin.Model,
+        data: pin.Data,
+        geometry_model: pin.GeometryModel,
+        geometry_data: pin.GeometryData,
+        qs: np.ndarray,
+        channels: list[list[int]],
+    ) -> np.ndarray:
+        """:meth:`at` for many configurations: ``channels[k]`` at ``qs[k]``, concatenated [m].
+
+        The same numbers as :meth:`at` (the same coal queries, and the correction
+        ``d − gap / max(d, √gap) − rounding`` made elementwise by the same operations),
+        with one Python call instead of one per configuration.
+        """
+        update, compute = pin.updateGeometryPlacements, pin.computeDistance
+        raw: list[float] = []
+        for q, chans in zip(qs, channels, strict=True):
+            update(model, data, geometry_model, geometry_data, q)  # FK too
+            raw += [compute(geometry_model, geometry_data, c).min_distance for c in chans]
+        r = np.array(raw)
+        c = np.fromiter((x for chans in channels for x in chans), dtype=np.intp, count=r.size)
+        return r - (self._gaps_array[c] / np.maximum(r, SQRT_GJK_GAP) + self._margins_array[c])
