@@ -37,6 +37,7 @@ from __future__ import annotations
 import threading
 import warnings
 from collections.abc import Sequence
+from itertools import chain
 
 import coal
 import numpy as np
@@ -181,5 +182,5 @@ class PairDistances:
             update(model, data, geometry_model, geometry_data, q)  # FK too
             raw += [compute(geometry_model, geometry_data, c).min_distance for c in chans]
         r = np.array(raw)
-        c = np.fromiter((x for chans in channels for x in chans), dtype=np.intp, count=r.size)
+        c = np.fromiter(chain.from_iterable(channels), dtype=np.intp, count=r.size)
         return r - (self._gaps_array[c] / np.maximum(r, SQRT_GJK_GAP) + self._margins_array[c])
