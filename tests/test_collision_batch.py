@@ -155,6 +155,12 @@ def test_other_bounds_and_subclasses_are_checked_one_by_one():
     counting = Counting(scene.robot, scene)
     counting.check_many(qa, qb)
     assert Counting.calls == len(qa)  # its own check was used
+    patched = CollisionChecker(scene.robot, scene)
+    calls = []
+    check = patched.check
+    patched.check = lambda q_a, q_b: calls.append(1) or check(q_a, q_b)
+    _assert_agree(patched.check_many(qa, qb), _rows_one_by_one(counting, qa, qb))
+    assert len(calls) == len(qa)  # the instance's check was used
 
 
 def test_threads_give_the_serial_rows_and_check_segments_uses_the_batch():
@@ -198,3 +204,25 @@ def test_distances_at_many_configurations_are_those_at_each(cell):
     many = distances.at_many(*args, qa, lists)
     each = np.concatenate([distances.at(*args, q, np.array(c)) for q, c in zip(qa, lists, strict=True)])
     np.testing.assert_array_equal(many, each)
+
+
+def test_a_roadmap_build_keeps_the_edges_it_kept_one_by_one():
+    """The build's chunks go through check_many: the same edges, counts and clearance bounds."""
+    from dvc_pin.planning import Roadmap
+
+    class OneByOne(CollisionChecker):
+        def check_many(self, q_a, q_b):
+            return _rows_one_by_one(self, q_a, q_b)
+
+    scene = load_scene("bin_picking")
+    edges = {}
+    for cls in (CollisionChecker, OneByOne):
+        roadmap = Roadmap.build(scene.robot, scene, cls(scene.robot, scene), n_vertices=40,
+                                k_neighbours=8, seed=3, progress=False, workers=1)
+        edges[cls] = {(u, v): d for u, v, d in roadmap.graph.edges(data=True)}
+    batch, one = edges[CollisionChecker], edges[OneByOne]
+    assert batch.keys() == one.keys() and len(one) > 20
+    for e, d in one.items():
+        counts = ("evaluations", "distance_queries")
+        assert [batch[e][k] for k in counts] == [d[k] for k in counts]
+        assert abs(batch[e]["clearance_lower_bound"] - d["clearance_lower_bound"]) <= 1e-9

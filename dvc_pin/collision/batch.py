@@ -76,7 +76,8 @@ def check_batch(checker: CollisionChecker, q_a: Any, q_b: Any) -> np.ndarray:
 
     Args:
         checker: the collision checker; with a bound outside :data:`BATCH_BOUNDS`, or a
-            subclass with its own ``check``, each segment is checked by ``checker.check``.
+            ``check`` of its own (a subclass's or the instance's), each segment is checked
+            by ``checker.check``.
         q_a: ``(B, nq)`` the segments' starts, within the joint limits.
         q_b: ``(B, nq)`` their ends.
 
@@ -99,7 +100,8 @@ def check_batch(checker: CollisionChecker, q_a: Any, q_b: Any) -> np.ndarray:
             f"q_a and q_b must hold as many configurations, got {len(q_a)} and {len(q_b)}"
         )
     qa, qb = _checked(robot, q_a, "q_a"), _checked(robot, q_b, "q_b")
-    plain = type(checker).check is CollisionChecker.check
+    # a check of its own (a subclass's, or one set on the instance) is called per segment
+    plain = getattr(checker.check, "__func__", None) is CollisionChecker.check
     if not plain or checker.bound not in BATCH_BOUNDS or checker.n_channels == 0 or not len(qa):
         return _one_by_one(checker, qa, qb, np.arange(len(qa)), np.empty((len(qa), 4)))
     return _Batch(checker, qa, qb).run()

@@ -46,6 +46,9 @@ Modelling choices:
   (:mod:`dvc_pin.collision.cache`): a roadmap vertex ends many edges. They still count
   in ``CollisionResult.distance_queries``; ``distances_computed`` says how many coal
   computed.
+- :meth:`CollisionChecker.check_many` certifies many segments at once, level by level
+  (:mod:`dvc_pin.collision.batch`; a roadmap build's chunks of edges): the same rows as
+  :meth:`~CollisionChecker.check` for every segment it certifies, ~3.5× faster.
 - One checker may be shared by threads: the per-check state lives in the provider, and
   Pinocchio's ``Data`` and ``GeometryData`` (scratch memory every kinematics and
   distance call writes) are one per thread.
