@@ -16,9 +16,12 @@ edges, the Eq. (1) tests, distance queries and clearance bounds) are equal, whet
 two builds kept the same edges with the same counts (and how far apart their stored
 clearance bounds are: rounding of ℓ's sums, ~1e-16 m), the eager 1000/100
 build extrapolated from the ms per edge with the ends known (on one and two workers),
-and with ``--profile`` cProfile's top functions of the batch with the ends known:
+and with ``--profile`` cProfile's top functions of the batch with the ends known. With
+``--ur5 N``, also ``N`` random whole-range UR5 paths in ``scenes/ur5_boxes.yaml`` on the
+meshes and on the hulls (ends not known), one by one and at once:
 
     python benchmarks/bench_batch.py [--edges 2000] [--build 300/30] [--rounds 3] [--profile]
+        [--ur5 128]
 """
 
 from __future__ import annotations
@@ -35,7 +38,7 @@ import time
 import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from bench_collision_query import bin_edges  # noqa: E402
+from bench_collision_query import bin_edges, ur5_paths  # noqa: E402
 
 from dvc_pin import CollisionChecker  # noqa: E402
 from dvc_pin.planning import Roadmap  # noqa: E402
@@ -95,6 +98,24 @@ def _same_build(a, b):
                      default=0.0)
 
 
+def _ur5(args):
+    scene, _, paths = ur5_paths(args.ur5, args.seed)
+    qa, qb = np.array([p[0] for p in paths]), np.array([p[1] for p in paths])
+    for geometry in ("mesh", "hull"):
+        best = {}
+        for cls in (OneByOne, CollisionChecker):
+            checker = cls(scene.robot, scene, geometry=geometry)
+            for _ in range(args.rounds):
+                checker.endpoint_cache.clear()
+                t = time.perf_counter()
+                rows = _chunks(checker.check_many, qa, qb)
+                best[cls] = min(best.get(cls, (np.inf,)), (time.perf_counter() - t, rows), key=lambda x: x[0])
+        (t_one, one), (t_batch, batch) = best[OneByOne], best[CollisionChecker]
+        print(f"ur5 {geometry}: {len(qa)} paths, {int(one[:, 0].sum())} free; ms/path one by one "
+              f"{1e3 * t_one / len(qa):.2f}, batch {1e3 * t_batch / len(qa):.2f}, "
+              f"ratio {t_one / t_batch:.2f}; rows agree: {_agree(batch, one)}")
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--edges", type=int, default=2000)
@@ -102,6 +123,7 @@ def main(argv=None):
     parser.add_argument("--rounds", type=int, default=3)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--profile", action="store_true")
+    parser.add_argument("--ur5", type=int, default=0, help="also N random UR5 paths")
     args = parser.parse_args(argv)
     scene, _, edges, n_full = bin_edges(1000, 100, args.edges, args.seed)
     qa, qb = np.array([e[0] for e in edges]), np.array([e[1] for e in edges])
@@ -143,6 +165,8 @@ def main(argv=None):
         per_core = n_full * best[name][1] / n
         print(f"eager 1000/100 extrapolated ({name}, ends known): {per_core:.1f} s on one worker, "
               f"{per_core / 2:.1f} s on two")
+    if args.ur5:
+        _ur5(args)
     if profiler is not None:
         text = io.StringIO()
         pstats.Stats(profiler, stream=text).sort_stats("tottime").print_stats(16)
