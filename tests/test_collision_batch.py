@@ -99,6 +99,19 @@ def test_the_batch_gives_the_per_segment_answers(cell, n, n_dense):
             assert 0.0 < batch[i, 3] <= _dense_min_distance(checker, qa[i], qb[i]) + 1e-12
 
 
+@pytest.mark.parametrize(
+    "options", [{"padding": 0.02}, {"try_tight": 0.5}, {"padding": 0.01, "tolerance": 1e-3}]
+)
+def test_the_batch_follows_the_checker_options(options):
+    scene, _, qa, qb = _bin_segments(60, 40)
+    checker = CollisionChecker(scene.robot, scene, **options)
+    one = _rows_one_by_one(checker, qa, qb)
+    free = _assert_agree(checker.check_many(qa, qb), one)
+    assert free.any()
+    if "padding" in options:  # the padding is kept along the certified motions
+        assert (one[free, 3] > options["padding"]).all()
+
+
 def test_a_collision_at_an_end_or_only_inside_is_not_certified():
     scene, checker, qa, qb = _bin_segments(40, 33)
     rng = np.random.default_rng(4)
