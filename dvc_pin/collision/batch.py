@@ -206,9 +206,10 @@ class _Batch:
 
     def _lines(self, seg: np.ndarray) -> None:
         """The envelope's lines ``A``, ``B`` of segments ``seg`` (their ends' radii, batched)."""
-        seg = np.unique(seg[~self.has_lines[seg]])
-        if not seg.size:
+        missing = ~self.has_lines[seg]
+        if not missing.any():
             return
+        seg = np.unique(seg[missing])
         entries = self.entries
         ends = np.unique(np.concatenate([self.end_a[seg], self.end_b[seg]]))
         missing = [u for u in ends.tolist() if entries[u].radii is None]
@@ -261,9 +262,9 @@ class _Batch:
         if self.any_prismatic:
             radius[:, self.prismatic_flat] = 1.0
         # each direction's sum over its joints (one geometry's n radii, masked), times w |Δq_j|
-        radius = radius.reshape(pieces.size, -1, self.n)[:, self.dir_geom]  # (pieces, directions, n)
-        radius *= self.dir_mask * self.steps[seg][:, None, :]
-        sums = radius.sum(axis=2)  # (pieces, directions)
+        radius = radius.reshape(pieces.size, -1, self.n)
+        radius *= self.steps[seg][:, None, :]
+        sums = np.einsum("kdn,dn->kd", radius[:, self.dir_geom], self.dir_mask)  # (pieces, directions)
         c = it_ch[ni]
         tight = sums[row, self.dir_1[c]]
         if self.has_self:
