@@ -94,9 +94,10 @@ def test_the_batch_gives_the_per_segment_answers(cell, n, n_dense):
     assert 0 < free.sum() < n, free.sum()  # both kinds of verdict occur
     np.testing.assert_array_equal(checker.check_many(qa, qb), batch)  # ends known: same rows
     for i in np.flatnonzero(free)[:n_dense]:
-        assert _dense_free(checker, qa[i], qb[i]), (qa[i], qb[i])
-        if cell == "ur5 hull":  # the clearance bound holds at every dense sample
-            assert 0.0 < batch[i, 3] <= _dense_min_distance(checker, qa[i], qb[i]) + 1e-12
+        if cell == "ur5 mesh":  # exact mesh distances cost ~0.3 ms a pair: coal's exact collision test
+            assert _dense_free(checker, qa[i], qb[i]), (qa[i], qb[i])
+        else:  # the certified clearance bound holds at every dense sample, hence distances > 0
+            assert 0.0 < batch[i, 3] <= _dense_min_distance(checker, qa[i], qb[i]) + 1e-12, (qa[i], qb[i])
 
 
 @pytest.mark.parametrize(
