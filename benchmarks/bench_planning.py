@@ -8,7 +8,11 @@
    :func:`~dvc_pin.planning.view_sampler.sample_views` aimed at that point, not roadmap
    vertices; ``--ends work`` (default): IK started near the scene's ``start``, the arm's
    working posture facing the bin; ``--ends any``: IK from random configurations, every
-   branch including the arm folded over its head), planned side by side with
+   branch including the arm folded over its head; ``--ends uniform``, the issue's words
+   read literally: each end drawn uniformly within the joint limits and kept if it is
+   collision-free and sees the target, by the planner's own tests
+   (:func:`uniform_seeing_configurations`, at most :data:`UNIFORM_MAX_TRIES` draws per
+   target, a target given up being named), planned side by side with
    ``replan="paper"``, ``"restart"`` (capped at ``--max-dijkstra`` calls, a capped query
    counting as a failure) and the default ``"lazy"``: success rate, median and slowest
    query time (start/goal connection included; wall and this process's CPU time, the
@@ -31,7 +35,7 @@ the 1000/100 eager build takes minutes with self-collision on, the queries secon
 
 Run: ``python benchmarks/bench_planning.py [--vertices 1000 --neighbours 100 --queries 50]
 [--small] [--lazy] [--workers N] [--cache DIR] [--samplers joints,view] [--verbose]
-[--ends work|any] [--schemes paper,restart,lazy] [--diagnose]``. ``--diagnose`` prints, for each
+[--ends work|any|uniform] [--schemes paper,restart,lazy] [--diagnose]``. ``--diagnose`` prints, for each
 failing lazy query, its ends' certified links to seeing vertices and the components of
 the seeing subgraph they reach.
 """
@@ -79,6 +83,37 @@ def seeing_configurations(scene, collision, visibility, target, rng, k=2, tries=
         if len(found) >= k:
             return found[:k]
     return None
+
+
+UNIFORM_BATCH = 1024  # configurations drawn at a time by --ends uniform
+UNIFORM_MAX_TRIES = 200_000  # draws per target before --ends uniform gives the target up
+
+
+def uniform_seeing_configurations(collision, visibility, target, rng, k=2, max_tries=UNIFORM_MAX_TRIES):
+    """``k`` configurations drawn uniformly in the joint limits, kept if they can be a query's ends.
+
+    Rejection sampling with the planner's own tests: the endpoint test of the seeing
+    subgraph (:func:`~dvc_pin.planning.search.seeing_mask`, the frustum clearance above
+    the checker's tolerance), the visibility checker's ``is_visible`` and the collision
+    checker's ``is_valid`` (those :class:`~dvc_pin.planning.Query` applies to its start
+    and goal). So the ends are distributed uniformly over the collision-free joint
+    configurations that see ``target`` (about 2 % of the box passes the first test on
+    this cell, 85 % of those the last). Returns ``(configurations, draws)``;
+    ``configurations`` is None when fewer than ``k`` passed within ``max_tries`` draws.
+    """
+    robot = visibility.robot
+    found: list[np.ndarray] = []
+    draws = 0
+    while draws < max_tries:
+        n = min(UNIFORM_BATCH, max_tries - draws)
+        qs = rng.uniform(robot.lower, robot.upper, size=(n, robot.nq))
+        draws += n
+        for q in qs[seeing_mask(visibility, qs, target)]:
+            if visibility.is_visible(q, target) and collision.is_valid(q):
+                found.append(q)
+                if len(found) == k:
+                    return found, draws
+    return None, draws
 
 
 def diagnose(roadmap, visibility, collision, q_a, q_b, target, result, nearest=30):
@@ -151,9 +186,11 @@ def main() -> None:
     parser.add_argument("--lazy", action="store_true", help="lazy roadmaps (edges checked on use)")
     parser.add_argument("--max-dijkstra", type=int, default=100, help="cap of restart's calls")
     parser.add_argument("--verbose", action="store_true", help="a line per query")
-    parser.add_argument("--ends", choices=("work", "any"), default="work",
+    parser.add_argument("--ends", choices=("work", "any", "uniform"), default="work",
                         help="start/goal IK from near the scene's start (work) or from random "
-                             "configurations (any: every IK branch, e.g. the arm over its head)")
+                             "configurations (any: every IK branch, e.g. the arm over its head), "
+                             "or drawn uniformly in the joint limits and kept if collision-free "
+                             "and seeing the target (uniform)")
     parser.add_argument("--workers", type=int, default=None)
     parser.add_argument("--cache", default=None, help="folder to keep built roadmaps in and load them from")
     parser.add_argument("--samplers", default="joints,view", help="comma-separated; queries use 'view'")
@@ -208,7 +245,14 @@ def main() -> None:
         q0 = np.asarray(scene.configurations["start"], float)
         inits = q0 + rng.normal(0.0, WORK_SPREAD, size=(64, robot.nq))
     for target in targets:
-        pair = seeing_configurations(scene, collision, visibility, target, rng, inits=inits)
+        if args.ends == "uniform":
+            pair, draws = uniform_seeing_configurations(collision, visibility, target, rng)
+            if pair is None:
+                print(f"  target {np.round(target, 3).tolist()}: fewer than 2 collision-free "
+                      f"configurations seeing it in {draws} uniform draws (the cap "
+                      f"UNIFORM_MAX_TRIES); skipped")
+        else:
+            pair = seeing_configurations(scene, collision, visibility, target, rng, inits=inits)
         if pair is not None:
             queries.append((pair[0], pair[1], target))
     print(f"\n{len(queries)} queries (of {args.queries} targets, a target with no two "

@@ -231,7 +231,8 @@ def test_a_target_behind_the_camera_everywhere_fails_at_once(cell, eager):
 def test_bad_lazy_options_are_refused(cell, eager):
     from dvc_pin.errors import BadParameterError
 
-    for bad in ({"max_time": -1.0}, {"max_expansions": 0}, {"dynamic_spread": 0.0}, {"bogus": 1}):
+    for bad in ({"max_time": -1.0}, {"max_expansions": 0}, {"dynamic_spread": 0.0}, {"dynamic_uniform": -1},
+                {"bogus": 1}):
         with pytest.raises((BadParameterError, TypeError)):
             eager.plan(cell["q_start"], cell["q_goal"], cell["target"], cell["visibility"], **bad)
 

@@ -164,7 +164,7 @@ def test_steering_turns_a_failure_into_a_success_that_survives_save_load(cell, t
     q_a, q_b = _seeing_ends(cell, seed=11)  # ends in IK branches the 12 vertices do not cover
     args = (q_a, q_b, cell["target"], cell["visibility"])
     roadmap = pickle.loads(pickle.dumps(tiny))
-    before = Query(roadmap, *args, steer=False, max_time=30.0).run()
+    before = Query(roadmap, *args, steer=False, dynamic_uniform=0, max_time=30.0).run()
     assert not before.success and "no path" in before.reason
     n0 = len(roadmap.vertices)
     result = roadmap.plan(*args, max_time=30.0)
@@ -190,3 +190,53 @@ def test_a_steering_query_respects_its_time_budget_with_a_reason(cell, tiny):
         result = Query(roadmap, q_a, q_b, cell["target"], cell["visibility"], max_time=budget).run()
         assert not result.success and "max_time" in result.reason
         assert result.timings["total"] < budget + 1.0
+
+
+# ------------------------------------------------------------------ uniform draws over the seeing set
+def test_uniform_draws_turn_a_failure_into_a_success_with_certified_edges(cell, tiny):
+    q_a, q_b = _seeing_ends(cell, seed=7)  # ends the targeted draws and steering do not join
+    args = (q_a, q_b, cell["target"], cell["visibility"])
+    before = Query(pickle.loads(pickle.dumps(tiny)), *args, dynamic_uniform=0, max_time=30.0).run()
+    assert not before.success and "no path" in before.reason
+    only = Query(pickle.loads(pickle.dumps(tiny)), *args, steer=False, dynamic_samples=0,
+                 dynamic_uniform=100, max_time=30.0).run()  # uniform draws alone
+    _assert_dense(cell, only)
+    assert only.dynamic_vertices > 0
+
+
+class _SeesNothing:
+    """A visibility checker from whose camera the target is never in view."""
+
+    def is_visible(self, q, target):
+        return False
+
+    def check(self, q_a, q_b, target):
+        raise AssertionError("no edge should be checked")
+
+
+def test_uniform_draws_are_seeing_collision_free_and_joined_near(cell, tiny):
+    from dvc_pin.planning.dynamic import UNIFORM_DRAWS_PER_VERTEX, UNIFORM_NEIGHBOURS, _draw_uniform
+
+    robot, target = cell["robot"], cell["target"]
+    q_a, q_b = _seeing_ends(cell, seed=3)
+    query = Query(tiny, q_a, q_b, target, cell["visibility"])
+    n0 = tiny.vertices.shape[0]
+    added = _draw_uniform(query, np.random.default_rng(0), 12, deadline=np.inf)
+    assert added == len(query.extra_vertices) == 12
+    Q = np.array(list(query.extra_vertices.values()))
+    assert np.all((Q >= robot.lower) & (Q <= robot.upper))
+    assert seeing_mask(cell["visibility"], Q, target).all()
+    assert all(cell["collision"].is_valid(q) for q in Q)
+    assert all(_in_image(robot, cell["scene"].camera_frame, q, target) for q in Q)
+    for i, u in enumerate(query.extra_vertices):  # joined to its nearest (and later ones' edges)
+        assert len(query._overlay.extra[u]) >= min(UNIFORM_NEIGHBOURS, tiny.vertices.shape[0] + i) // 4
+    for end in (-1, -2):  # an end only when as near as the vertex's neighbours
+        for u, _ in query._overlay.neighbours(end):
+            if u >= n0:
+                q = query.extra_vertices[u]
+                others = [query._q(v) for v in query._overlay.extra[u] if v >= 0]
+                assert np.linalg.norm(q - query._q(end)) <= max(
+                    np.linalg.norm(q - o) for o in others) + 1e-12
+    blind = Query(tiny, q_a, q_b, target, _SeesNothing())  # rejection sampling stops at its cap
+    assert _draw_uniform(blind, np.random.default_rng(0), 2, deadline=np.inf) == 0
+    assert not blind.extra_vertices and 2 * UNIFORM_DRAWS_PER_VERTEX < 10**4

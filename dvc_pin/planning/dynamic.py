@@ -12,7 +12,14 @@ it in view only under small motions; later rounds widen); and ``dynamic_samples`
 by IK on cameras placed between the start's and the goal's, aimed at the target
 (:func:`_camera_interpolation`). It keeps those within the joint
 limits that see the target (the endpoint test of
-:func:`~dvc_pin.planning.search.seeing_mask`) and are collision-free.
+:func:`~dvc_pin.planning.search.seeing_mask`) and are collision-free. Last, from
+the second round on, ``dynamic_uniform`` vertices drawn uniformly over the seeing set (:func:`_draw_uniform`:
+uniform in the joint limits, kept if they pass the same two tests): the draws above stay
+near the two ends and the straight line between them, so they cannot find a detour
+through another part of the seeing set, e.g. the arm unfolding from reaching back over
+its head (elbow folded past its stretched posture) into the working posture; uniform
+draws make the search probabilistically complete over the seeing set, as a PRM is over
+the free space.
 Draws near ``s = 0`` and ``s = 1`` fill the neighbourhoods of the start's and goal's camera
 poses, the rest the gap between them. Each kept vertex is joined to its ``k_connect``
 nearest among the seeing roadmap vertices, the vertices added before it, the start and
@@ -53,6 +60,9 @@ STEER_PAIRS = 4  # pairs steered per round (and the start and goal in round 0)
 STEER_STEP = 0.15  # [rad] spacing of a steered chain's waypoints
 STEER_NEIGHBOURS = 8  # seeing vertices a steered waypoint is joined to besides its chain
 _STEER_POOL = 400  # vertices reached from each end the closest pairs are looked for among
+UNIFORM_NEIGHBOURS = 15  # seeing vertices a uniformly drawn vertex is joined to
+UNIFORM_BATCH = 1024  # configurations drawn at a time by _draw_uniform
+UNIFORM_DRAWS_PER_VERTEX = 500  # draws per vertex wanted before _draw_uniform stops
 
 
 def spread(dynamic_spread: float, round_: int) -> float:
@@ -73,7 +83,10 @@ def grow(query: Query, rng: np.random.Generator, round_: int, deadline: float,
     start and the goal reach, is given), then up to ``dynamic_samples`` drawn vertices.
     """
     added = steer_between(query, reach, round_, deadline) if reach is not None else 0
-    return added + _draw(query, rng, round_, deadline)
+    added += _draw(query, rng, round_, deadline)
+    if round_ == 0:  # the targeted draws first: most gaps are near the ends or between them
+        return added
+    return added + _draw_uniform(query, rng, int(query.options.dynamic_uniform), deadline)
 
 
 def steer_between(query: Query, reach: tuple[np.ndarray, np.ndarray], round_: int, deadline: float) -> int:
@@ -146,8 +159,13 @@ def _join(query: Query, a: int, b: int) -> None:
         query._overlay.add_edge(a, b, data)
 
 
-def _add_vertex(query: Query, q: np.ndarray, k: int, join_ends: bool) -> int:
-    """Add ``q`` to the query, joined to its ``k`` nearest seeing vertices (and to start and goal)."""
+def _add_vertex(query: Query, q: np.ndarray, k: int, join_ends: bool, near_ends: bool = False) -> int:
+    """Add ``q`` to the query, joined to its ``k`` nearest seeing vertices (and to start and goal).
+
+    ``join_ends``: joined to the start and the goal whatever their distance; ``near_ends``:
+    to those of them no further than the farthest of the ``k`` (an end counts among its
+    nearest, as its seeing vertices do).
+    """
     n = query.n_base
     cache = query.roadmap.visibility_cache
     key = cache.key(query.visibility_checker, query.target)
@@ -158,12 +176,13 @@ def _add_vertex(query: Query, q: np.ndarray, k: int, join_ends: bool) -> int:
     query.extra_vertices[new_id] = q
     if others:
         points = np.array([query._q(u) for u in others])
-        _, idx = cKDTree(points).query(q, k=min(k, len(others)))
+        dist, idx = cKDTree(points).query(q, k=min(k, len(others)))
         for i in np.atleast_1d(idx):
             u = others[int(i)]
             query._overlay.add_edge(new_id, u, _edge_data(q, query._q(u)))
-    if join_ends:
-        for end in (START, GOAL):
+    radius = float(np.max(dist)) if others else np.inf
+    for end in (START, GOAL):
+        if join_ends or (near_ends and np.linalg.norm(q - query._q(end)) <= radius):
             query._overlay.join(end, new_id, _edge_data(q, query._q(end)))
     return new_id
 
@@ -192,6 +211,33 @@ def _draw(query: Query, rng: np.random.Generator, round_: int, deadline: float) 
     for q in kept:
         _add_vertex(query, q, int(query.k_connect), join_ends=True)
     return len(kept)
+
+
+def _draw_uniform(query: Query, rng: np.random.Generator, n: int, deadline: float) -> int:
+    """Add up to ``n`` vertices drawn uniformly over the seeing, collision-free set; how many.
+
+    Rejection sampling: configurations uniform in the joint limits, in batches of
+    :data:`UNIFORM_BATCH`, kept if they pass the endpoint test of
+    :func:`~dvc_pin.planning.search.seeing_mask` and the collision checker's ``is_valid``,
+    so the kept ones are uniform over that set. At most ``n ·`` :data:`UNIFORM_DRAWS_PER_VERTEX`
+    draws (a target seen from almost nowhere gives few vertices, not an endless loop). Each
+    is joined to its :data:`UNIFORM_NEIGHBOURS` nearest seeing vertices (roadmap and added
+    ones, and the start or the goal if no further than those), edges certified on first
+    use like every other.
+    """
+    robot = query.roadmap.robot
+    checker = query.roadmap.collision_checker
+    added = draws = 0
+    while added < n and draws < n * UNIFORM_DRAWS_PER_VERTEX and time.perf_counter() < deadline:
+        qs = rng.uniform(robot.lower, robot.upper, size=(UNIFORM_BATCH, robot.nq))
+        draws += UNIFORM_BATCH
+        for q in qs[seeing_mask(query.visibility_checker, qs, query.target)]:
+            if added >= n or time.perf_counter() >= deadline:
+                break
+            if checker.is_valid(q):
+                _add_vertex(query, q, UNIFORM_NEIGHBOURS, join_ends=False, near_ends=True)
+                added += 1
+    return added
 
 
 def _camera_interpolation(query: Query, rng: np.random.Generator, n: int, round_: int) -> np.ndarray:

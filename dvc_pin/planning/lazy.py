@@ -79,6 +79,9 @@ class LazyOptions:
         dynamic_rounds: rounds of dynamic sampling at most.
         dynamic_spread: standard deviation of the joint perturbation of round 2 [rad];
             round ``r`` uses ``2^(r − 2)`` times it (:func:`~dvc_pin.planning.dynamic.spread`).
+        dynamic_uniform: vertices drawn uniformly over the seeing, collision-free set per
+            round of dynamic sampling (:func:`~dvc_pin.planning.dynamic._draw_uniform`;
+            0: none), for detours far from the straight line between start and goal.
         steer: begin each round of dynamic sampling with steered chains between what the
             start and the goal reach (:func:`~dvc_pin.planning.dynamic.steer_between`).
         shortcut: straighten the path found (:mod:`~dvc_pin.planning.shortcut`).
@@ -91,6 +94,7 @@ class LazyOptions:
     dynamic_samples: int = 24
     dynamic_rounds: int = 6
     dynamic_spread: float = 0.2
+    dynamic_uniform: int = 100
     steer: bool = True
     shortcut: bool = False
     seed: int = 0
@@ -100,7 +104,7 @@ class LazyOptions:
             raise BadParameterError(f"max_time must be None or a positive time [s], got {self.max_time!r}")
         if self.max_expansions is not None and not int(self.max_expansions) >= 1:
             raise BadParameterError(f"max_expansions must be None or >= 1, got {self.max_expansions!r}")
-        for name in ("dynamic_samples", "dynamic_rounds"):
+        for name in ("dynamic_samples", "dynamic_rounds", "dynamic_uniform"):
             if int(getattr(self, name)) < 0:
                 raise BadParameterError(f"{name} must be >= 0, got {getattr(self, name)!r}")
         if not (np.isfinite(self.dynamic_spread) and self.dynamic_spread > 0):
@@ -200,7 +204,8 @@ def lazy_search(query: Query, t0: float) -> PlanResult:
             if expansions >= max_expansions:
                 return finish(query._fail(t0, f"gave up: the expansion budget max_expansions="
                                               f"{opts.max_expansions} ran out after {query._calls} A* calls"))
-            if opts.dynamic and rounds < opts.dynamic_rounds and opts.dynamic_samples > 0:
+            grows = opts.dynamic_samples > 0 or opts.dynamic_uniform > 0
+            if opts.dynamic and rounds < opts.dynamic_rounds and grows:
                 t = time.perf_counter()
                 reach = None
                 if opts.steer:
