@@ -172,15 +172,21 @@ def _add_vertex(query: Query, q: np.ndarray, k: int, join_ends: bool, near_ends:
     mask = cache.mask(key, lambda start: seeing_mask(query.visibility_checker,
                                                      query.roadmap.vertices[start:n], query.target), n)
     new_id = n + len(query.extra_vertices)
-    others = [*np.flatnonzero(mask).tolist(), *query.extra_vertices]
-    query.extra_vertices[new_id] = q
-    if others:
-        points = np.array([query._q(u) for u in others])
-        dist, idx = cKDTree(points).query(q, k=min(k, len(others)))
-        for i in np.atleast_1d(idx):
-            u = others[int(i)]
-            query._overlay.add_edge(new_id, u, _edge_data(q, query._q(u)))
-    radius = float(np.max(dist)) if others else np.inf
+    seeing = np.flatnonzero(mask)
+    extra = query.extra_vertices
+    ids = np.concatenate([seeing, np.fromiter(extra, dtype=np.int64, count=len(extra))])
+    points = query.roadmap.vertices[seeing]
+    if extra:
+        points = np.vstack([points, np.array(list(extra.values()))])
+    extra[new_id] = q
+    radius = np.inf
+    if len(ids):  # the k nearest by one vectorised distance (no tree to build per vertex)
+        d = np.linalg.norm(points - q, axis=1)
+        m = min(k, len(ids))
+        nearest = np.argpartition(d, m - 1)[:m]
+        for i in nearest[np.argsort(d[nearest], kind="stable")].tolist():
+            query._overlay.add_edge(new_id, int(ids[i]), _edge_data(q, points[i]))
+        radius = float(d[nearest].max())
     for end in (START, GOAL):
         if join_ends or (near_ends and np.linalg.norm(q - query._q(end)) <= radius):
             query._overlay.join(end, new_id, _edge_data(q, query._q(end)))
