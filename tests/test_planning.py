@@ -215,6 +215,7 @@ def test_an_impossible_query_ends_within_its_budgets_with_a_reason(irb6600):
     target = np.array([3.0, 0.0, 1.5])
     result = roadmap.plan(q_s, q_g, target, _SeesAll(), max_time=5.0)
     assert not result.success and "no path" in result.reason and "dynamic sampling" in result.reason
+    assert "the goal 0," in result.reason  # walled off: it reaches nothing
     assert result.timings["total"] < 5.0 + 1.0 and result.dynamic_vertices > 0
     tiny = roadmap.plan(q_s, q_g, target, _SeesAll(), max_expansions=1, dynamic=False)
     assert not tiny.success and "max_expansions" in tiny.reason and tiny.expansions <= 1

@@ -214,10 +214,13 @@ def lazy_search(query: Query, t0: float) -> PlanResult:
                 query.timings["dynamic"] = query.timings.get("dynamic", 0.0) + time.perf_counter() - t
                 rounds += 1
                 continue
+            sides = [len(arrays.reachable(end, query.rejected)) - 1 for end in (START, GOAL)]
             return finish(query._fail(t0, (
                 f"no path of the seeing subgraph is collision-free and keeps the target in view "
                 f"({int(mask.sum())} of {n} roadmap vertices see it, {len(query.rejected)} edges "
-                f"rejected, {len(extra)} vertices added by dynamic sampling in {rounds} rounds)")))
+                f"rejected, {len(extra)} vertices added by dynamic sampling in {rounds} rounds; "
+                f"over the edges not rejected the start reaches {sides[0]} vertices, the goal "
+                f"{sides[1]}, none shared)")))
         if _refuse_unseen(query, list(zip(path[:-1], path[1:], strict=True))):
             continue  # edges whose inner points lose the target: rejected, search again
         for u, v in zip(path[:-1], path[1:], strict=True):
