@@ -21,6 +21,28 @@
    ``Roadmap.plan``, so the roadmap keeps the vertices dynamic sampling adds, as it
    would in use.
 
+Measured (1000 / 100 eager roadmaps from the cache, seed 7, one thread, a shared 2-core
+machine; success, median and slowest wall time):
+
+=======  ============================  =============================  ==========================
+ends     paper                         restart (≤ 100 calls)          lazy (default: 10 s)
+=======  ============================  =============================  ==========================
+work     50/50, 447 ms, 1.43 s         49/50, 481 ms, 8.61 s          50/50, 40 ms, 0.41 s
+any      7/10, 1.27 s, 7.66 s          5/10, 3.91 s, 11.1 s           48/50, 52 ms, 3.47 s
+uniform  1/10, 8.71 s, 13.0 s          1/10, 10.2 s, 12.5 s           47/50, 107 ms, 3.77 s
+=======  ============================  =============================  ==========================
+
+(paper and restart spend 7–17 s on each query they fail with any or uniform ends, so
+those ran on 10 queries.) With ``--max-time 2`` in a quieter run, lazy solved the same queries (any 48/50,
+40 ms, 2.07 s; uniform 47/50, 98 ms, 2.13 s), but in a loaded run 2 s cost 4 of the any
+and 7 of the uniform queries that 10 s solves: a wall-time budget makes success depend on
+the machine's load, which is why the default stays 10 s. The failing lazy queries end by
+``dynamic_rounds`` (6), at 2–4 s, not by the budget: one end (the arm reaching back over
+its head, elbow folded past its stretched posture) reaches about 200 seeing vertices
+over the edges not rejected, the other 1000 or more, none shared; those ~200 stay at
+elbow ≤ −1.45 rad with the wrist bend (joint 5) on one side of 0, pressed against its
+±2.09 rad limit, through 10 rounds (1300 added vertices).
+
 The issue's figures are for 1000 vertices / 100 neighbours, eager. ``--small`` runs 200 / 20
 (a quick look on a shared machine).
 
