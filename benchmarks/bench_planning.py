@@ -33,9 +33,10 @@ uniform  1/10, 8.71 s, 13.0 s          1/10, 10.2 s, 12.5 s           47/50, 107
 =======  ============================  =============================  ==========================
 
 (paper and restart spend 7–17 s on each query they fail with any or uniform ends, so
-those ran on 10 queries.) With ``--max-time 2`` in a quieter run, lazy solved the same queries (any 48/50,
-40 ms, 2.07 s; uniform 47/50, 98 ms, 2.13 s), but in a loaded run 2 s cost 4 of the any
-and 7 of the uniform queries that 10 s solves: a wall-time budget makes success depend on
+those ran on 10 queries.) With ``--max-time 2`` in a quieter run, lazy solved the same
+queries (any 48/50, 40 ms, 2.07 s; uniform 47/50, 98 ms, 2.13 s), but in an earlier,
+loaded run (before a speed-up of dynamic sampling) 2 s cost 4 of the any and 7 of the
+uniform queries that 10 s solved: a wall-time budget makes success depend on
 the machine's load, which is why the default stays 10 s. The failing lazy queries end by
 ``dynamic_rounds`` (6), at 2–4 s, not by the budget: one end (the arm reaching back over
 its head, elbow folded past its stretched posture) reaches about 200 seeing vertices
