@@ -215,7 +215,12 @@ class _SeesNothing:
 
 
 def test_uniform_draws_are_seeing_collision_free_and_joined_near(cell, tiny):
-    from dvc_pin.planning.dynamic import UNIFORM_DRAWS_PER_VERTEX, UNIFORM_NEIGHBOURS, _draw_uniform
+    from dvc_pin.planning.dynamic import (
+        UNIFORM_DRAWS_PER_VERTEX,
+        UNIFORM_NEIGHBOURS,
+        _draw_uniform,
+        uniform_count,
+    )
 
     robot, target = cell["robot"], cell["target"]
     q_a, q_b = _seeing_ends(cell, seed=3)
@@ -240,3 +245,4 @@ def test_uniform_draws_are_seeing_collision_free_and_joined_near(cell, tiny):
     blind = Query(tiny, q_a, q_b, target, _SeesNothing())  # rejection sampling stops at its cap
     assert _draw_uniform(blind, np.random.default_rng(0), 2, deadline=np.inf) == 0
     assert not blind.extra_vertices and 2 * UNIFORM_DRAWS_PER_VERTEX < 10**4
+    assert [uniform_count(100, r) for r in range(4)] == [0, 100, 200, 400]  # none in round 0, then doubling

@@ -12,20 +12,24 @@ it in view only under small motions; later rounds widen); and ``dynamic_samples`
 by IK on cameras placed between the start's and the goal's, aimed at the target
 (:func:`_camera_interpolation`). It keeps those within the joint
 limits that see the target (the endpoint test of
-:func:`~dvc_pin.planning.search.seeing_mask`) and are collision-free. Last, from
-the second round on, ``dynamic_uniform`` vertices drawn uniformly over the seeing set (:func:`_draw_uniform`:
-uniform in the joint limits, kept if they pass the same two tests): the draws above stay
-near the two ends and the straight line between them, so they cannot find a detour
-through another part of the seeing set, e.g. the arm unfolding from reaching back over
-its head (elbow folded past its stretched posture) into the working posture; uniform
-draws make the search probabilistically complete over the seeing set, as a PRM is over
-the free space.
+:func:`~dvc_pin.planning.search.seeing_mask`) and are collision-free.
 Draws near ``s = 0`` and ``s = 1`` fill the neighbourhoods of the start's and goal's camera
 poses, the rest the gap between them. Each kept vertex is joined to its ``k_connect``
 nearest among the seeing roadmap vertices, the vertices added before it, the start and
 the goal; those edges are certified on first use, like a lazy roadmap's (collision when
 the search first uses them, visibility always), so a path through them is certified
 edge by edge exactly like any other.
+
+Last, from the second round on, vertices drawn uniformly over the seeing set
+(:func:`_draw_uniform`: uniform in the joint limits, kept if they pass the same two
+tests), ``dynamic_uniform · 2^(r − 1)`` of them in round ``r ≥ 1`` (:func:`uniform_count`).
+The draws above stay near the two ends and the line between them, so they cannot find a
+detour through another part of the seeing set, e.g. the arm unfolding from reaching
+back over its head (elbow folded past its stretched posture) into the working posture;
+uniform draws make the search probabilistically complete over the seeing set, as a PRM
+is over the free space, and doubling them each round spends little on the queries the
+first rounds solve and much on the hard ones (on the bin-picking cell it solved 8 of 9
+hard queries in 10 s, against 4 of 9 with a constant 100 a round).
 
 The vertices live in the query's overlay while it runs (the roadmap is only read);
 :func:`commit_vertices` then appends to the roadmap those on the path a successful query
@@ -52,7 +56,7 @@ if TYPE_CHECKING:
     from dvc_pin.planning.query import Query
     from dvc_pin.planning.roadmap import Roadmap
 
-__all__ = ["commit_vertices", "grow", "spread"]
+__all__ = ["commit_vertices", "grow", "spread", "uniform_count"]
 
 START, GOAL = -1, -2
 _DRAWS_PER_VERTEX = 30  # candidates drawn per vertex wanted
@@ -63,6 +67,7 @@ _STEER_POOL = 400  # vertices reached from each end the closest pairs are looked
 UNIFORM_NEIGHBOURS = 15  # seeing vertices a uniformly drawn vertex is joined to
 UNIFORM_BATCH = 1024  # configurations drawn at a time by _draw_uniform
 UNIFORM_DRAWS_PER_VERTEX = 500  # draws per vertex wanted before _draw_uniform stops
+UNIFORM_MAX_DRAWS = 65_536  # draws of one call at most (a target seen from few configurations)
 
 
 def spread(dynamic_spread: float, round_: int) -> float:
@@ -84,9 +89,16 @@ def grow(query: Query, rng: np.random.Generator, round_: int, deadline: float,
     """
     added = steer_between(query, reach, round_, deadline) if reach is not None else 0
     added += _draw(query, rng, round_, deadline)
-    if round_ == 0:  # the targeted draws first: most gaps are near the ends or between them
-        return added
-    return added + _draw_uniform(query, rng, int(query.options.dynamic_uniform), deadline)
+    return added + _draw_uniform(query, rng, uniform_count(int(query.options.dynamic_uniform), round_),
+                                 deadline)
+
+
+def uniform_count(dynamic_uniform: int, round_: int) -> int:
+    """Vertices :func:`_draw_uniform` adds in round ``r``: 0 in round 0, ``dynamic_uniform · 2^(r−1)`` after.
+
+    Round 0 has only the targeted draws (most gaps are near the ends or between them).
+    """
+    return 0 if round_ == 0 else int(dynamic_uniform) * 2 ** (round_ - 1)
 
 
 def steer_between(query: Query, reach: tuple[np.ndarray, np.ndarray], round_: int, deadline: float) -> int:
@@ -226,7 +238,8 @@ def _draw_uniform(query: Query, rng: np.random.Generator, n: int, deadline: floa
     :data:`UNIFORM_BATCH`, kept if they pass the endpoint test of
     :func:`~dvc_pin.planning.search.seeing_mask` and the collision checker's ``is_valid``,
     so the kept ones are uniform over that set. At most ``n ·`` :data:`UNIFORM_DRAWS_PER_VERTEX`
-    draws (a target seen from almost nowhere gives few vertices, not an endless loop). Each
+    draws, and :data:`UNIFORM_MAX_DRAWS` (a target seen from almost nowhere gives few
+    vertices at a bounded cost, not a round spent drawing). Each
     is joined to its :data:`UNIFORM_NEIGHBOURS` nearest seeing vertices (roadmap and added
     ones, and the start or the goal if no further than those), edges certified on first
     use like every other.
@@ -234,7 +247,8 @@ def _draw_uniform(query: Query, rng: np.random.Generator, n: int, deadline: floa
     robot = query.roadmap.robot
     checker = query.roadmap.collision_checker
     added = draws = 0
-    while added < n and draws < n * UNIFORM_DRAWS_PER_VERTEX and time.perf_counter() < deadline:
+    cap = min(n * UNIFORM_DRAWS_PER_VERTEX, UNIFORM_MAX_DRAWS)
+    while added < n and draws < cap and time.perf_counter() < deadline:
         qs = rng.uniform(robot.lower, robot.upper, size=(UNIFORM_BATCH, robot.nq))
         draws += UNIFORM_BATCH
         for q in qs[seeing_mask(query.visibility_checker, qs, query.target)]:

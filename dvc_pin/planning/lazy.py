@@ -82,9 +82,10 @@ class LazyOptions:
         dynamic_rounds: rounds of dynamic sampling at most.
         dynamic_spread: standard deviation of the joint perturbation of round 2 [rad];
             round ``r`` uses ``2^(r − 2)`` times it (:func:`~dvc_pin.planning.dynamic.spread`).
-        dynamic_uniform: vertices drawn uniformly over the seeing, collision-free set per
-            round of dynamic sampling (:func:`~dvc_pin.planning.dynamic._draw_uniform`;
-            0: none), for detours far from the straight line between start and goal.
+        dynamic_uniform: vertices drawn uniformly over the seeing, collision-free set in
+            round 1 of dynamic sampling, doubled each round after
+            (:func:`~dvc_pin.planning.dynamic.uniform_count`; 0: none), for detours far
+            from the straight line between start and goal.
         steer: begin each round of dynamic sampling with steered chains between what the
             start and the goal reach (:func:`~dvc_pin.planning.dynamic.steer_between`).
         shortcut: straighten the path found (:mod:`~dvc_pin.planning.shortcut`).
