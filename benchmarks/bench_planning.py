@@ -27,22 +27,20 @@ machine; success, median and slowest wall time):
 =======  ============================  =============================  ==========================
 ends     paper                         restart (≤ 100 calls)          lazy (default: 10 s)
 =======  ============================  =============================  ==========================
-work     50/50, 447 ms, 1.43 s         49/50, 481 ms, 8.61 s          50/50, 40 ms, 0.41 s
-any      7/10, 1.27 s, 7.66 s          5/10, 3.91 s, 11.1 s           48/50, 52 ms, 3.47 s
-uniform  1/10, 8.71 s, 13.0 s          1/10, 10.2 s, 12.5 s           47/50, 107 ms, 3.77 s
+work     50/50, 447 ms, 1.43 s         49/50, 481 ms, 8.61 s          50/50, 22 ms, 0.30 s
+any      7/10, 1.27 s, 7.66 s          5/10, 3.91 s, 11.1 s           50/50, 34 ms, 3.49 s
+uniform  1/10, 8.71 s, 13.0 s          1/10, 10.2 s, 12.5 s           50/50, 102 ms, 6.73 s
 =======  ============================  =============================  ==========================
 
 (paper and restart spend 7–17 s on each query they fail with any or uniform ends, so
-those ran on 10 queries.) With ``--max-time 2`` in a quieter run, lazy solved the same
-queries (any 48/50, 40 ms, 2.07 s; uniform 47/50, 98 ms, 2.13 s), but in an earlier,
-loaded run (before a speed-up of dynamic sampling) 2 s cost 4 of the any and 7 of the
-uniform queries that 10 s solved: a wall-time budget makes success depend on
-the machine's load, which is why the default stays 10 s. The failing lazy queries end by
-``dynamic_rounds`` (6), at 2–4 s, not by the budget: one end (the arm reaching back over
-its head, elbow folded past its stretched posture) reaches about 200 seeing vertices
-over the edges not rejected, the other 1000 or more, none shared; those ~200 stay at
-elbow ≤ −1.45 rad with the wrist bend (joint 5) on one side of 0, pressed against its
-±2.09 rad limit, through 10 rounds (1300 added vertices).
+those ran on 10 queries.) The slow lazy queries are those with one end reaching back
+over its head (elbow folded past its stretched posture): its seeing neighbours form a
+component of about 200 vertices apart from the main one, and the path found unfolds the
+arm through vertices that dynamic sampling draws uniformly over the seeing set (2–5
+rounds, 1000–3600 vertices tried). With ``--max-time 2`` lazy solved 46/50 (any, 31 ms,
+2.15 s) and 47/50 (uniform, 91 ms, 2.14 s): the 2 s the issue asks of the slowest query
+cost 4 and 3 queries that 10 s solves, which is why the default stays 10 s; the work
+ends meet it (0.30 s, the first query computing the kept edge poses).
 
 The issue's figures are for 1000 vertices / 100 neighbours, eager. ``--small`` runs 200 / 20
 (a quick look on a shared machine).

@@ -72,9 +72,9 @@ class LazyOptions:
     """Options of ``replan="lazy"`` (ignored by ``"paper"`` and ``"restart"``).
 
     Attributes:
-        max_time: wall-time budget of the query [s] (None: none). 10 s by default: a query
-            that cannot succeed usually ends earlier, by ``dynamic_rounds``; a tighter
-            wall-time budget makes success depend on the machine's load
+        max_time: wall-time budget of the query [s] (None: none). 10 s by default: on the
+            bin-picking cell the hardest queries solved take 3–7 s (ends in another IK
+            branch, joined by dynamic sampling); 2 s loses some of them
             (``benchmarks/bench_planning.py`` gives the figures).
         max_expansions: vertices settled over all the query's searches (None: none).
         dynamic: add seeing vertices when the seeing subgraph holds no path.
