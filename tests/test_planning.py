@@ -215,6 +215,7 @@ def test_an_impossible_query_ends_within_its_budgets_with_a_reason(irb6600):
     target = np.array([3.0, 0.0, 1.5])
     result = roadmap.plan(q_s, q_g, target, _SeesAll(), max_time=5.0)
     assert not result.success and "no path" in result.reason and "dynamic sampling" in result.reason
+    assert "the goal 0," in result.reason  # walled off: it reaches nothing
     assert result.timings["total"] < 5.0 + 1.0 and result.dynamic_vertices > 0
     tiny = roadmap.plan(q_s, q_g, target, _SeesAll(), max_expansions=1, dynamic=False)
     assert not tiny.success and "max_expansions" in tiny.reason and tiny.expansions <= 1
@@ -231,7 +232,8 @@ def test_a_target_behind_the_camera_everywhere_fails_at_once(cell, eager):
 def test_bad_lazy_options_are_refused(cell, eager):
     from dvc_pin.errors import BadParameterError
 
-    for bad in ({"max_time": -1.0}, {"max_expansions": 0}, {"dynamic_spread": 0.0}, {"bogus": 1}):
+    for bad in ({"max_time": -1.0}, {"max_expansions": 0}, {"dynamic_spread": 0.0}, {"dynamic_uniform": -1},
+                {"bogus": 1}):
         with pytest.raises((BadParameterError, TypeError)):
             eager.plan(cell["q_start"], cell["q_goal"], cell["target"], cell["visibility"], **bad)
 
