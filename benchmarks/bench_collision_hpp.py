@@ -14,6 +14,12 @@ interleaved, in one process:
   Python with its libraries on the path (``LD_LIBRARY_PATH=<site>/cmeel.prefix/lib
   ROS_PACKAGE_PATH=<site>/cmeel.prefix/share``).
 
+``dvc_pin ..., at once``: the same paths certified by one ``check_many`` call
+(:mod:`dvc_pin.collision.batch`, the way a roadmap build checks its edges), on a fresh
+checker (no remembered ends), fastest of ``--rounds``: its mean ms per path is the
+call's time over the paths, and its verdicts must equal the path-by-path ones (a
+mismatch is printed). It has no per-path times, so no median or slowest-1% figure.
+
 Printed per method: mean and median ms per path, the per-path time ratio to HPP
 Progressive (median) and the ratio of the means, the share of the total time taken by
 the slowest 1% of paths, coal queries per path and µs per query (dvc_pin), and how many
@@ -95,6 +101,7 @@ def main(argv=None):
     parser.add_argument("--paths", type=int, default=200, help="random straight paths")
     parser.add_argument("--dense", type=int, default=2000, help="samples of the soundness re-check")
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--rounds", type=int, default=3, help="rounds of the at-once timing (fastest kept)")
     parser.add_argument("--no-exact", action="store_true", help="skip the exact-mesh column (slow)")
     args = parser.parse_args(argv)
     rng = np.random.default_rng(args.seed)
@@ -144,6 +151,23 @@ def main(argv=None):
         print(f"{name:<26}{1e3 * t.mean():>9.3f}{1e3 * np.median(t):>11.3f}{np.median(t / ref):>11.2f}"
               f"{t.mean() / ref.mean():>12.2f}{100 * slow:>8.1f}%{n_queries}{per_query}"
               f"{int(free[name].sum()):>6}")
+    Q_a = np.array([p[0] for p in paths])
+    Q_b = np.array([p[1] for p in paths])
+    for geometry in ("hull", "mesh"):
+        name = f"dvc_pin {geometry}"
+        best, rows = np.inf, None
+        for _ in range(max(1, args.rounds)):
+            fresh = CollisionChecker(robot, scene, self_collision=True, geometry=geometry)
+            t = clock()
+            rows = fresh.check_many(Q_a, Q_b)
+            best = min(best, clock() - t)
+        at_once = rows[:, 0].astype(bool)
+        same = "same verdicts" if np.array_equal(at_once, free[name]) else (
+            f"VERDICTS DIFFER on {int((at_once != free[name]).sum())} paths")
+        mean = best / len(paths)
+        print(f"{name + ', at once':<26}{1e3 * mean:>9.3f}{'-':>11}{'-':>11}{mean / ref.mean():>12.2f}"
+              f"{'-':>9}{rows[:, 2].mean():>9.0f}{1e6 * best / rows[:, 2].sum():>10.1f}"
+              f"{int(at_once.sum()):>6}  ({same})")
     h1, h2, h3 = mesh.pair_distances.tier_counts()
     print(f"mesh cascade: {h1} hull distances, {h2} mesh collision bounds ({100 * h2 / max(h1, 1):.1f}%), "
           f"{h3} exact mesh distances ({100 * h3 / max(h1, 1):.2f}%)")
