@@ -219,6 +219,9 @@ def main() -> None:
     parser.add_argument("--max-time", type=float, default=None,
                         help="lazy's max_time [s] (default: LazyOptions' own)")
     parser.add_argument("--schemes", default="paper,restart,lazy", help="comma-separated subset")
+    parser.add_argument("--only", default=None,
+                        help="comma-separated query indices to run (the others are drawn, not run)")
+    parser.add_argument("--profile", default=None, help="cProfile the lazy queries into this file")
     args = parser.parse_args()
     if args.small:
         args.vertices, args.neighbours = 200, 20
@@ -282,7 +285,15 @@ def main() -> None:
     schemes = args.schemes.split(",")
     diagnoses: list[tuple[int, str]] = []
     out: dict[str, tuple[list, list, list]] = {name: ([], [], []) for name in schemes}
+    only = None if args.only is None else {int(x) for x in args.only.split(",")}
+    profiler = None
+    if args.profile:
+        import cProfile
+
+        profiler = cProfile.Profile()
     for i, (q_a, q_b, target) in enumerate(queries):
+        if only is not None and i not in only:
+            continue
         for name in [x for x in ("paper", "restart") if x in schemes]:
             query = Query(roadmap, q_a, q_b, target, visibility, replan=name,
                           max_dijkstra_calls=args.max_dijkstra)
@@ -292,7 +303,11 @@ def main() -> None:
         if "lazy" not in schemes:
             continue
         budget = {} if args.max_time is None else {"max_time": args.max_time}
+        if profiler is not None:
+            profiler.enable()
         timed = _timed(roadmap.plan, q_a, q_b, target, visibility, **budget)
+        if profiler is not None:
+            profiler.disable()
         for column, value in zip(out["lazy"], timed, strict=True):
             column.append(value)
         result = timed[0]
@@ -302,6 +317,8 @@ def main() -> None:
             print(f"  {i:>3}: " + "  ".join(
                 f"{name} {'ok' if res[-1].success else '--'} {1e3 * ts[-1]:7.1f} ms"
                 for name, (res, ts, _) in out.items()), flush=True)
+    if profiler is not None:
+        profiler.dump_stats(args.profile)
     print(f"{'scheme':<8} {'success':>15} {'median ms':>10} {'max ms':>10} {'cpu med':>8} {'cpu max':>8} "
           f"{'searches':>9} {'max':>8}")
     for name, (results, times, cpu) in out.items():

@@ -75,8 +75,9 @@ def spread(dynamic_spread: float, round_: int) -> float:
     return float(dynamic_spread) * 2.0 ** (round_ - 2)
 
 
-def _edge_data(q_a: np.ndarray, q_b: np.ndarray) -> dict[str, object]:
-    return {"weight": float(np.linalg.norm(q_a - q_b)), "certified": False, "evaluations": 0,
+def _edge_data(weight: float) -> dict[str, object]:
+    """An unchecked edge's data, of length ``weight`` [rad] (certified on first use)."""
+    return {"weight": weight, "certified": False, "evaluations": 0,
             "distance_queries": 0, "clearance_lower_bound": float("nan")}
 
 
@@ -162,13 +163,57 @@ def _add_chain(query: Query, x: int, y: int, chain: np.ndarray, deadline: float)
 
 
 def _join(query: Query, a: int, b: int) -> None:
-    data = _edge_data(query._q(a), query._q(b))
+    data = _edge_data(float(np.linalg.norm(query._q(a) - query._q(b))))
     if a < 0 or b < 0:
         end, other = (a, b) if a < 0 else (b, a)
         if other >= 0:
             query._overlay.join(end, other, data)
     else:
         query._overlay.add_edge(a, b, data)
+
+
+class _Pool:
+    """The seeing roadmap vertices and the query's added ones, as growing arrays (ids, points).
+
+    Built once per query and appended to as vertices are added, so the ``k`` nearest of a
+    new vertex cost one vectorised distance, not a rebuild of the arrays per vertex.
+    """
+
+    def __init__(self, ids: np.ndarray, points: np.ndarray, extra: int):
+        self.size = len(ids)
+        self.extra = extra  # how many of them the query added (the last ones)
+        capacity = max(64, 2 * self.size)
+        self.ids = np.empty(capacity, dtype=np.int64)
+        self.points = np.empty((capacity, points.shape[1]))
+        self.ids[:self.size], self.points[:self.size] = ids, points
+
+    def append(self, vertex: int, q: np.ndarray) -> None:
+        if self.size == len(self.ids):
+            self.ids = np.concatenate([self.ids, np.empty_like(self.ids)])
+            self.points = np.vstack([self.points, np.empty_like(self.points)])
+        self.ids[self.size], self.points[self.size] = vertex, q
+        self.size += 1
+        self.extra += 1
+
+
+def _pool(query: Query) -> _Pool:
+    """The query's :class:`_Pool` (made on first use, or anew if vertices came another way)."""
+    n = query.n_base
+    extra = query.extra_vertices
+    pool = query.dynamic_pool
+    if isinstance(pool, _Pool) and pool.extra == len(extra):
+        return pool
+    cache = query.roadmap.visibility_cache
+    key = cache.key(query.visibility_checker, query.target)
+    mask = cache.mask(key, lambda start: seeing_mask(query.visibility_checker,
+                                                     query.roadmap.vertices[start:n], query.target), n)
+    seeing = np.flatnonzero(mask)
+    ids = np.concatenate([seeing, np.fromiter(extra, dtype=np.int64, count=len(extra))])
+    points = query.roadmap.vertices[seeing]
+    if extra:
+        points = np.vstack([points, np.array(list(extra.values()))])
+    query.dynamic_pool = pool = _Pool(ids, points.reshape(-1, query.roadmap.robot.nq), len(extra))
+    return pool
 
 
 def _add_vertex(query: Query, q: np.ndarray, k: int, join_ends: bool, near_ends: bool = False) -> int:
@@ -178,30 +223,23 @@ def _add_vertex(query: Query, q: np.ndarray, k: int, join_ends: bool, near_ends:
     to those of them no further than the farthest of the ``k`` (an end counts among its
     nearest, as its seeing vertices do).
     """
-    n = query.n_base
-    cache = query.roadmap.visibility_cache
-    key = cache.key(query.visibility_checker, query.target)
-    mask = cache.mask(key, lambda start: seeing_mask(query.visibility_checker,
-                                                     query.roadmap.vertices[start:n], query.target), n)
-    new_id = n + len(query.extra_vertices)
-    seeing = np.flatnonzero(mask)
+    pool = _pool(query)
     extra = query.extra_vertices
-    ids = np.concatenate([seeing, np.fromiter(extra, dtype=np.int64, count=len(extra))])
-    points = query.roadmap.vertices[seeing]
-    if extra:
-        points = np.vstack([points, np.array(list(extra.values()))])
-    extra[new_id] = q
+    new_id = query.n_base + len(extra)
+    ids, points = pool.ids[:pool.size], pool.points[:pool.size]
     radius = np.inf
     if len(ids):  # the k nearest by one vectorised distance (no tree to build per vertex)
         d = np.linalg.norm(points - q, axis=1)
         m = min(k, len(ids))
         nearest = np.argpartition(d, m - 1)[:m]
         for i in nearest[np.argsort(d[nearest], kind="stable")].tolist():
-            query._overlay.add_edge(new_id, int(ids[i]), _edge_data(q, points[i]))
+            query._overlay.add_edge(new_id, int(ids[i]), _edge_data(float(d[i])))
         radius = float(d[nearest].max())
+    extra[new_id] = q
+    pool.append(new_id, q)
     for end in (START, GOAL):
         if join_ends or (near_ends and np.linalg.norm(q - query._q(end)) <= radius):
-            query._overlay.join(end, new_id, _edge_data(q, query._q(end)))
+            query._overlay.join(end, new_id, _edge_data(float(np.linalg.norm(q - query._q(end)))))
     return new_id
 
 

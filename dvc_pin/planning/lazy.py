@@ -178,6 +178,7 @@ def lazy_search(query: Query, t0: float) -> PlanResult:
     rng = np.random.default_rng(opts.seed)
 
     arrays: SubgraphArrays | None = None
+    seeing_edges = _seeing_edges(query, mask)
     arrays_extra = 0
     swept = False
     passed = np.empty(0, dtype=np.int64)
@@ -194,7 +195,7 @@ def lazy_search(query: Query, t0: float) -> PlanResult:
         query._calls += 1
         if arrays is None or len(extra) != arrays_extra:  # dynamic sampling changed the graph
             arrays_extra = len(extra)
-            arrays = _subgraph(query, mask)
+            arrays = _subgraph(query, mask, seeing_edges)
             swept = False
         if not swept and query._calls > BULK_AFTER:  # many rejections: test every edge at once
             passed = _sweep(query, arrays, passed)
@@ -314,13 +315,12 @@ def _connect(query: Query, seeing: np.ndarray) -> None:
                 query.rejected.add(edge_key(end, int(seeing[i])))
 
 
-def _subgraph(query: Query, mask: np.ndarray) -> SubgraphArrays:
-    """The seeing subgraph with the query's ends and added vertices, as arrays.
+def _seeing_edges(query: Query, mask: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The roadmap's edges between seeing vertices that pass the inner-point test, as ``(u, v, w)``.
 
-    The roadmap's edges between seeing vertices (one array selection) that pass the
-    inner-point test (:class:`~dvc_pin.planning.edge_poses.EdgePoses`: the others would be
-    refused by the checker), then the edges of the start, the goal and the vertices
-    dynamic sampling added (the overlay's).
+    One array selection, then :class:`~dvc_pin.planning.edge_poses.EdgePoses` on all of
+    them at once (kept poses, no FK): the others would be refused by the checker. The
+    roadmap's graph is only read while the query runs, so a query computes this once.
     """
     from dvc_pin.planning.graph import weighted_edges
 
@@ -330,17 +330,28 @@ def _subgraph(query: Query, mask: np.ndarray) -> SubgraphArrays:
     base = (u < n) & (v < n)
     base[base] = mask[u[base]] & mask[v[base]]
     t = time.perf_counter()
-    seeing = np.flatnonzero(base)  # the inner-point test on all of them at once (kept poses, no FK)
+    seeing = np.flatnonzero(base)
     sees = roadmap.edge_poses.sees(query.visibility_checker, roadmap.vertices, u, v, seeing, query.target)
     base[seeing[~sees]] = False
     query.timings["prefilter"] = query.timings.get("prefilter", 0.0) + time.perf_counter() - t
+    return u[base], v[base], w[base]
+
+
+def _subgraph(query: Query, mask: np.ndarray,
+              seeing_edges: tuple[np.ndarray, np.ndarray, np.ndarray]) -> SubgraphArrays:
+    """The seeing subgraph with the query's ends and added vertices, as arrays.
+
+    ``seeing_edges`` (:func:`_seeing_edges`), then the edges of the start, the goal and
+    the vertices dynamic sampling added (the overlay's).
+    """
     rows = [(a, b, data["weight"]) for a in (START, GOAL) for b, data in query._overlay.neighbours(a)]
     rows += [(a, b, data["weight"]) for a, nbrs in query._overlay.extra.items() for b, data in nbrs.items()]
     more = np.array(rows, dtype=float).reshape(-1, 3)
+    u, v, w = seeing_edges
     nodes = [START, GOAL, *np.flatnonzero(mask).tolist(), *query.extra_vertices]
-    return SubgraphArrays(nodes, np.concatenate([u[base], more[:, 0].astype(np.int64)]),
-                          np.concatenate([v[base], more[:, 1].astype(np.int64)]),
-                          np.concatenate([w[base], more[:, 2]]))
+    return SubgraphArrays(nodes, np.concatenate([u, more[:, 0].astype(np.int64)]),
+                          np.concatenate([v, more[:, 1].astype(np.int64)]),
+                          np.concatenate([w, more[:, 2]]))
 
 
 def _length(query: Query, nodes: list[int]) -> float:

@@ -217,6 +217,7 @@ class Query:
         self.n_base = len(roadmap.vertices)  # ids >= n_base: vertices this query added
         self.extra_vertices: dict[int, np.ndarray] = {}  # dynamic sampling's, by id >= n_base
         self.steered: set[tuple[int, int]] = set()  # pairs dynamic sampling steered between
+        self.dynamic_pool: object = None  # dynamic sampling's arrays of seeing vertices
 
     @property
     def lazy_verdicts(self) -> dict[EdgeKey, SegmentCollision]:

@@ -40,7 +40,8 @@ _TOLERANCE = 1e-3  # unit-ray error a projection must reach to count as converge
 
 def _skew_columns(d: np.ndarray, J: np.ndarray) -> np.ndarray:
     """``d × J[:, :, k]`` for each column ``k`` (``d (N, 3)``, ``J (N, 3, m)``)."""
-    return np.cross(d[:, :, None], J, axis=1)
+    x, y, z = (d[:, i, None] for i in range(3))  # numpy's cross, written out (no axis moves)
+    return np.stack([y * J[:, 2] - z * J[:, 1], z * J[:, 0] - x * J[:, 2], x * J[:, 1] - y * J[:, 0]], axis=1)
 
 
 def project(checker: Any, q0: np.ndarray, rays: np.ndarray,
