@@ -16,7 +16,7 @@ from dvc_pin.planning import Query, Roadmap, SerialExecutor
 from dvc_pin.planning.edge_poses import EDGE_SAMPLES, EdgePoses
 from dvc_pin.planning.graph import weighted_edges
 from dvc_pin.planning.search import SLACK, interior_sees, seeing_mask
-from dvc_pin.planning.steer import project, steer
+from dvc_pin.planning.steer import project, steer, steer_many
 
 DENSE = 2000
 
@@ -109,6 +109,24 @@ def test_steered_chains_run_from_end_to_end_and_see_the_target(cell):
     assert np.mean(seen) >= 0.9
     for chain in chains:  # consecutive waypoints close: the chain is cut where they are not
         assert np.all(np.linalg.norm(np.diff(chain, axis=0), axis=1) <= 3.0 * 0.15 + 1e-12)
+
+
+def test_steering_many_pairs_at_once_gives_each_pair_its_own_chains(cell):
+    ends = _seeing_ends(cell, seed=11, k=4)
+    behind = ends[0].copy()  # a pair with an end behind whose camera the target is: no chain
+    pairs = [(ends[0], ends[1]), (ends[2], ends[3]), (ends[1], ends[2])]
+    target = cell["target"]
+    many = steer_many(cell["visibility"], pairs, target, 0.15)
+    assert len(many) == len(pairs)
+    for (q_a, q_b), chains in zip(pairs, many, strict=True):
+        alone = steer(cell["visibility"], q_a, q_b, target, 0.15)
+        assert len(chains) == len(alone) and chains
+        for got, want in zip(chains, alone, strict=True):
+            np.testing.assert_allclose(got, want, atol=1e-9)
+    camera = cell["robot"].fk(behind, cell["scene"].camera_frame)
+    at_back = camera.translation - 0.5 * camera.rotation[:, 2]  # behind the camera at ``behind``
+    assert steer_many(cell["visibility"], [(behind, ends[1])], at_back, 0.15) == [[]]
+    assert steer_many(cell["visibility"], [], target, 0.15) == []
 
 
 # ------------------------------------------------------------------ kept edge poses
@@ -246,3 +264,27 @@ def test_uniform_draws_are_seeing_collision_free_and_joined_near(cell, tiny):
     assert _draw_uniform(blind, np.random.default_rng(0), 2, deadline=np.inf) == 0
     assert not blind.extra_vertices and 2 * UNIFORM_DRAWS_PER_VERTEX < 10**4
     assert [uniform_count(100, r) for r in range(4)] == [0, 100, 200, 400]  # none in round 0, then doubling
+
+
+def test_added_vertices_join_their_nearest_seeing_vertices_as_a_brute_force_finds_them(cell, tiny):
+    from dvc_pin.planning.dynamic import _add_vertex
+
+    q_a, q_b = _seeing_ends(cell, seed=3)
+    query = Query(tiny, q_a, q_b, cell["target"], cell["visibility"])
+    n0 = tiny.vertices.shape[0]
+    seeing = np.flatnonzero(seeing_mask(cell["visibility"], tiny.vertices, cell["target"]))
+    rng = np.random.default_rng(5)
+    for i in range(140):  # more than the pool's first capacity, so it grows
+        q = np.clip(q_a + rng.normal(0.0, 0.3, size=q_a.shape), cell["robot"].lower, cell["robot"].upper)
+        k = 1 + i % 6
+        new = _add_vertex(query, q, k, join_ends=False)
+        assert new == n0 + i
+        ids = np.concatenate([seeing, np.arange(n0, new)])  # brute force over what existed before it
+        points = np.vstack([tiny.vertices[seeing], *[query.extra_vertices[u][None] for u in range(n0, new)]])
+        d = np.linalg.norm(points - q, axis=1)
+        want = set(ids[np.argsort(d, kind="stable")[:min(k, len(ids))]].tolist())
+        joined = {v for v in query._overlay.extra[new] if v < new}
+        assert joined == want
+        for v in joined:
+            np.testing.assert_allclose(query._overlay.edge(new, v)["weight"],
+                                       np.linalg.norm(q - query._q(v)), rtol=1e-12)

@@ -129,12 +129,14 @@ class CameraChain:
         t = t + R @ self.tip_translation
         R = R @ self.tip_rotation
         J = np.zeros((n, 6, self.m))
-        for k, link in enumerate(self.links):
-            if link.revolute:
-                J[:, :3, k] = np.cross(axes[k], t - origins[k])
-                J[:, 3:, k] = axes[k]
-            else:
-                J[:, :3, k] = axes[k]
+        rev = np.array([bool(link.revolute) for link in self.links], dtype=bool)
+        z, r = axes[rev], t - origins[rev]  # (revolute links, n, 3): one cross product for all
+        linear = np.stack([z[..., 1] * r[..., 2] - z[..., 2] * r[..., 1],
+                           z[..., 2] * r[..., 0] - z[..., 0] * r[..., 2],
+                           z[..., 0] * r[..., 1] - z[..., 1] * r[..., 0]], axis=-1)
+        J[:, :3, rev] = np.transpose(linear, (1, 2, 0))
+        J[:, 3:, rev] = np.transpose(z, (1, 2, 0))
+        J[:, :3, ~rev] = np.transpose(axes[~rev], (1, 2, 0))
         return R, t, J
 
 

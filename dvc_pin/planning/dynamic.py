@@ -114,7 +114,7 @@ def steer_between(query: Query, reach: tuple[np.ndarray, np.ndarray], round_: in
     nearest seeing vertices; a waypoint that fails cuts the chain. Their edges are
     certified on first use like every other.
     """
-    from dvc_pin.planning.steer import steer
+    from dvc_pin.planning.steer import steer_many
 
     from_start, from_goal = (np.asarray(r, dtype=np.int64) for r in reach)
     checker = query.visibility_checker
@@ -131,12 +131,13 @@ def steer_between(query: Query, reach: tuple[np.ndarray, np.ndarray], round_: in
         pair = (int(X[flat // len(Y)]), int(Y[flat % len(Y)]))
         if pair not in query.steered:
             pairs.append(pair)
+    if time.perf_counter() >= deadline:
+        return 0
+    query.steered.update(pairs)
     added = 0
-    for x, y in pairs:
-        if time.perf_counter() >= deadline:
-            break
-        query.steered.add((x, y))
-        for chain in steer(query.visibility_checker, query._q(x), query._q(y), query.target, STEER_STEP):
+    chains = steer_many(checker, [(query._q(x), query._q(y)) for x, y in pairs], query.target, STEER_STEP)
+    for (x, y), pair_chains in zip(pairs, chains, strict=True):
+        for chain in pair_chains:
             added += _add_chain(query, x, y, chain, deadline)
     return added
 

@@ -29,7 +29,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["CENTRE_PULL", "MAX_GAP", "project", "steer"]
+__all__ = ["CENTRE_PULL", "MAX_GAP", "project", "steer", "steer_many"]
 
 CENTRE_PULL = 0.5  # β: the middle of a steered path has the target this much closer to the centre
 MAX_GAP = 3.0  # a chain is cut where consecutive waypoints are further apart than this many steps
@@ -113,19 +113,52 @@ def steer(checker: Any, q_a: np.ndarray, q_b: np.ndarray, target: np.ndarray,
         first chain starts with ``q_a``, the last ends with ``q_b``; one chain when no
         cut was needed). Projections that did not converge are left out.
     """
-    q_a, q_b = np.asarray(q_a, float), np.asarray(q_b, float)
-    m = max(2, int(np.ceil(np.linalg.norm(q_b - q_a) / float(step))))
-    s = np.linspace(0.0, 1.0, m + 1)
-    p = checker.target_in_camera_batch(np.array([q_a, q_b]), target)
-    if np.any(p[:, 2] <= 0.0):
-        return []
-    xy = p[:, :2] / p[:, 2:]
-    pull = 1.0 - CENTRE_PULL * 4.0 * s * (1.0 - s)
-    xy_s = ((1.0 - s)[:, None] * xy[0] + s[:, None] * xy[1]) * pull[:, None]
-    rays = np.hstack([xy_s, np.ones((len(s), 1))])
-    rays /= np.linalg.norm(rays, axis=1, keepdims=True)
-    q, ok = project(checker, q_a + s[1:-1, None] * (q_b - q_a), rays[1:-1], target)
-    qs = np.vstack([q_a, q[ok], q_b])
-    gaps = np.linalg.norm(np.diff(qs, axis=0), axis=1)
-    cuts = np.flatnonzero(gaps > MAX_GAP * float(step)) + 1
-    return [chain for chain in np.split(qs, cuts) if len(chain)]
+    return steer_many(checker, [(q_a, q_b)], target, step)[0]
+
+
+def steer_many(checker: Any, pairs: list[tuple[np.ndarray, np.ndarray]], target: np.ndarray,
+               step: float) -> list[list[np.ndarray]]:
+    """:func:`steer` for each pair ``(q_a, q_b)``, the samples of all pairs projected in one batch.
+
+    A row's projection does not depend on the other rows of :func:`project` (each row
+    iterates on its own and stops on its own), so this is :func:`steer` pair by pair at
+    the cost of one batched projection instead of one per pair.
+    """
+    target = np.asarray(target, float)
+    starts: list[np.ndarray] = []
+    all_rays: list[np.ndarray] = []
+    ends: list[tuple[np.ndarray, np.ndarray] | None] = []
+    for q_a, q_b in pairs:
+        q_a, q_b = np.asarray(q_a, float), np.asarray(q_b, float)
+        m = max(2, int(np.ceil(np.linalg.norm(q_b - q_a) / float(step))))
+        s = np.linspace(0.0, 1.0, m + 1)
+        p = checker.target_in_camera_batch(np.array([q_a, q_b]), target)
+        if np.any(p[:, 2] <= 0.0):
+            ends.append(None)
+            continue
+        xy = p[:, :2] / p[:, 2:]
+        pull = 1.0 - CENTRE_PULL * 4.0 * s * (1.0 - s)
+        xy_s = ((1.0 - s)[:, None] * xy[0] + s[:, None] * xy[1]) * pull[:, None]
+        rays = np.hstack([xy_s, np.ones((len(s), 1))])
+        rays /= np.linalg.norm(rays, axis=1, keepdims=True)
+        starts.append(q_a + s[1:-1, None] * (q_b - q_a))
+        all_rays.append(rays[1:-1])
+        ends.append((q_a, q_b))
+    out: list[list[np.ndarray]] = []
+    if not starts:
+        return [[] for _ in pairs]
+    q, ok = project(checker, np.vstack(starts), np.vstack(all_rays), target)
+    at, j = 0, 0  # the next row of the batch, the next pair's block of rows
+    for pair in ends:
+        if pair is None:
+            out.append([])
+            continue
+        q_a, q_b = pair
+        k = len(starts[j])
+        rows, fine = q[at:at + k], ok[at:at + k]
+        at, j = at + k, j + 1
+        qs = np.vstack([q_a, rows[fine], q_b])
+        gaps = np.linalg.norm(np.diff(qs, axis=0), axis=1)
+        cuts = np.flatnonzero(gaps > MAX_GAP * float(step)) + 1
+        out.append([chain for chain in np.split(qs, cuts) if len(chain)])
+    return out
