@@ -79,24 +79,30 @@ class CameraChain:
         parent and ``exp`` Rodrigues' formula ``I + sin q K + (1 - cos q) K²`` for a
         revolute joint (a translation ``q z`` for a prismatic one), vectorised with numpy
         over the rows. It agrees with Pinocchio's FK to rounding (tested) and is what
-        dense sampling uses.
+        dense sampling uses. Every product by a constant matrix is one matrix product over
+        all rows (the ``(N, 3, 3)`` rotations stacked as ``(3N, 3)``), and a revolute
+        joint's ``R exp(q K) = R + sin q (R K) + (1 − cos q) (R K²)``, so no per-row 3×3
+        product is made.
         """
         qs = np.asarray(qs, dtype=float)
         n = qs.shape[0]
         R = np.broadcast_to(np.eye(3), (n, 3, 3)).copy()
         t = np.zeros((n, 3))
+
+        def times(R: np.ndarray, M: np.ndarray) -> np.ndarray:  # R @ M for one constant M
+            return (R.reshape(-1, 3) @ M).reshape(R.shape[:-1] + M.shape[1:])
+
         for link in self.links:
-            t = t + R @ link.translation
-            R = R @ link.rotation
+            t = t + times(R, link.translation[:, None])[..., 0]
+            R = times(R, link.rotation)
             qk = qs[:, link.q_index]
             if link.revolute:
-                rot = (np.eye(3) + np.sin(qk)[:, None, None] * link.K
-                       + (1.0 - np.cos(qk))[:, None, None] * link.K2)
-                R = R @ rot
+                R = (R + np.sin(qk)[:, None, None] * times(R, link.K)
+                     + (1.0 - np.cos(qk))[:, None, None] * times(R, link.K2))
             else:
-                t = t + (R @ link.axis) * qk[:, None]
-        t = t + R @ self.tip_translation
-        R = R @ self.tip_rotation
+                t = t + times(R, link.axis[:, None])[..., 0] * qk[:, None]
+        t = t + times(R, self.tip_translation[:, None])[..., 0]
+        R = times(R, self.tip_rotation)
         return R, t
 
     def poses_and_jacobians(self, qs: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
