@@ -177,6 +177,31 @@ def test_a_query_reads_the_roadmap_and_commit_settles_only_unchecked_edges(irb66
     assert not roadmap.graph.has_edge(1, 2)
 
 
+def test_the_remembered_edge_arrays_stay_those_of_the_graph_across_commits(irb6600):
+    from dvc_pin.planning.graph import weighted_edges
+
+    e = np.eye(6)
+    roadmap = _hand_built(irb6600, [0.3 * e[0], 0.6 * e[0] + 0.3 * e[2], -0.9 * e[0] + 1.5 * e[1]],
+                          [(0, 1), (1, 2), (0, 2)])
+    for a, b in ((0, 1), (1, 2)):
+        roadmap.graph.edges[a, b]["certified"] = False
+
+    def fresh():  # the graph's edges as they are, in its order (no remembered arrays)
+        return [(u, v, d["weight"]) for u, v, d in roadmap.graph.edges(data=True)]
+
+    def remembered():
+        u, v, w = weighted_edges(roadmap.graph)
+        return list(zip(u.tolist(), v.tolist(), w.tolist(), strict=True))
+
+    first, arrays = remembered(), weighted_edges(roadmap.graph)
+    assert first == fresh()
+    roadmap.commit_lazy_edges({(0, 1): _Verdict()})  # certified: the same ends and weights, kept
+    assert roadmap.graph.edges[0, 1]["certified"] and remembered() == first == fresh()
+    assert weighted_edges(roadmap.graph)[0] is arrays[0]
+    roadmap.commit_lazy_edges({(1, 2): _Verdict(collision_free=False)})  # removed: recomputed
+    assert not roadmap.graph.has_edge(1, 2) and remembered() == fresh() and len(fresh()) == 2
+
+
 def test_a_commit_waits_for_the_queries_running(irb6600):
     import threading
 

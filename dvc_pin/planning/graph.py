@@ -121,9 +121,10 @@ def settle_lazy_edges(graph: nx.Graph, verdicts: Mapping[tuple[int, int], Segmen
     """Mark unchecked edges certified, or remove them, by their collision verdicts.
 
     Only edges of ``graph`` with ``certified`` False are touched (see
-    :meth:`~dvc_pin.planning.Roadmap.commit_lazy_edges`, which holds the lock).
+    :meth:`~dvc_pin.planning.Roadmap.commit_lazy_edges`, which holds the lock). The
+    remembered :func:`weighted_edges` arrays are dropped only when an edge is removed:
+    marking an edge certified changes neither its ends nor its weight.
     """
-    graph.graph.pop("_weighted_edges", None)
     for (u, v), verdict in verdicts.items():
         if u < 0 or v < 0 or not graph.has_edge(u, v):
             continue
@@ -136,4 +137,5 @@ def settle_lazy_edges(graph: nx.Graph, verdicts: Mapping[tuple[int, int], Segmen
             data["distance_queries"] = int(verdict.distance_queries)
             data["clearance_lower_bound"] = clearance_lower_bound(verdict)
         else:
+            graph.graph.pop("_weighted_edges", None)
             graph.remove_edge(u, v)  # LazyPRM: a colliding edge leaves the roadmap
