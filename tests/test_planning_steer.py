@@ -288,3 +288,46 @@ def test_added_vertices_join_their_nearest_seeing_vertices_as_a_brute_force_find
         for v in joined:
             np.testing.assert_allclose(query._overlay.edge(new, v)["weight"],
                                        np.linalg.norm(q - query._q(v)), rtol=1e-12)
+
+
+# ------------------------------------------------------------------ a path's edges certified in one call
+def test_batched_collision_verdicts_are_those_of_check_one_by_one(cell):
+    from dvc_pin.planning.batched import BatchVerdict, certify_collisions
+    from dvc_pin.planning.protocols import clearance_lower_bound
+
+    lazy = Roadmap.build(cell["robot"], cell["scene"], cell["collision"], n_vertices=30, k_neighbours=6,
+                         seed=5, lazy=True, executor=SerialExecutor(), progress=False)
+    q_a, q_b = _seeing_ends(cell, seed=3)
+    query = Query(lazy, q_a, q_b, cell["target"], cell["visibility"])
+    edges = [(int(u), int(v)) for u, v in lazy.graph.edges]  # unchecked (lazy)
+    lazy.graph.edges[edges[0]]["certified"] = True  # as if certified before: not checked again
+    certified = certify_collisions(query, edges)
+    free = 0
+    for u, v in edges:
+        verdict = query.collision.get((min(u, v), max(u, v)))
+        if (u, v) == edges[0]:
+            assert verdict is None
+            continue
+        one = cell["collision"].check(query._q(u), query._q(v))
+        if not one.collision_free:
+            assert verdict is None  # left for check (its witness and reason)
+            continue
+        free += 1
+        assert isinstance(verdict, BatchVerdict) and verdict.collision_free
+        assert (verdict.evaluations, verdict.distance_queries) == (one.evaluations, one.distance_queries)
+        np.testing.assert_allclose(clearance_lower_bound(verdict), one.clearance_lower_bound, rtol=1e-9)
+    assert certified == free and 0 < free < len(edges) - 1  # both kinds present
+    assert certify_collisions(query, edges) == 0  # nothing twice
+
+
+def test_a_query_batching_its_collision_checks_returns_the_same_certified_path(cell, tiny):
+    q_a, q_b = _seeing_ends(cell, seed=11)  # dynamic sampling and steering needed
+    args = (q_a, q_b, cell["target"], cell["visibility"])
+    batched = Query(pickle.loads(pickle.dumps(tiny)), *args, max_time=60.0).run()
+    one_by_one = Query(pickle.loads(pickle.dumps(tiny)), *args, max_time=60.0, batch_collision=False).run()
+    _assert_dense(cell, batched)
+    assert batched.nodes == one_by_one.nodes and batched.dijkstra_calls == one_by_one.dijkstra_calls
+    for mine, theirs in zip(batched.edge_collision, one_by_one.edge_collision, strict=True):
+        assert (mine.collision_free, mine.evaluations, mine.distance_queries, mine.when) == (
+            theirs.collision_free, theirs.evaluations, theirs.distance_queries, theirs.when)
+        np.testing.assert_allclose(mine.clearance_lower_bound, theirs.clearance_lower_bound, rtol=1e-9)

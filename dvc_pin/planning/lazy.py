@@ -60,7 +60,7 @@ from dvc_pin.planning.search import GOAL, SubgraphArrays, interior_sees, seeing_
 if TYPE_CHECKING:
     from dvc_pin.planning.query import Query
 
-__all__ = ["LazyOptions", "check_edge", "lazy_search"]
+__all__ = ["LazyOptions", "check_edge", "check_visibility", "lazy_search"]
 
 START = -1
 BULK_AFTER = 8  # searches after which every edge of the subgraph gets the inner-point test
@@ -89,6 +89,9 @@ class LazyOptions:
         steer: begin each round of dynamic sampling with steered chains between what the
             start and the goal reach (:func:`~dvc_pin.planning.dynamic.steer_between`).
         shortcut: straighten the path found (:mod:`~dvc_pin.planning.shortcut`).
+        batch_collision: certify the collision of a candidate path's unchecked edges
+            (those before its first edge refused visibility) in one ``check_many`` call
+            when the checker has one (:mod:`~dvc_pin.planning.batched`: the same verdicts).
         seed: seed of the query's random draws (dynamic sampling).
     """
 
@@ -101,6 +104,7 @@ class LazyOptions:
     dynamic_uniform: int = 100
     steer: bool = True
     shortcut: bool = False
+    batch_collision: bool = True
     seed: int = 0
 
     def __post_init__(self) -> None:
@@ -124,6 +128,18 @@ def check_edge(query: Query, u: int, v: int, key: tuple[object, ...]) -> bool:
     """
     from dvc_pin.planning.query import edge_key
 
+    ok = check_visibility(query, u, v, key)
+    if ok and not query._certified(u, v):
+        ok = query._certify_collision(u, v)
+    if not ok:
+        query.rejected.add(edge_key(u, v))
+    return ok
+
+
+def check_visibility(query: Query, u: int, v: int, key: tuple[object, ...]) -> bool:
+    """The visibility part of :func:`check_edge` (verdict recorded, nothing rejected)."""
+    from dvc_pin.planning.query import edge_key
+
     k = edge_key(u, v)
     cache = query.roadmap.visibility_cache
     base = k[0] >= 0 and k[1] < query.n_base
@@ -141,16 +157,12 @@ def check_edge(query: Query, u: int, v: int, key: tuple[object, ...]) -> bool:
         else:
             query.cache_hits += 1
         query.visibility[k] = result
-    ok = bool(query.visibility[k].visible)
-    if ok and not query._certified(u, v):
-        ok = query._certify_collision(u, v)
-    if not ok:
-        query.rejected.add(k)
-    return ok
+    return bool(query.visibility[k].visible)
 
 
 def lazy_search(query: Query, t0: float) -> PlanResult:
     """Run ``replan="lazy"`` on a query whose start and goal are already joined."""
+    from dvc_pin.planning.batched import certify_collisions
     from dvc_pin.planning.dynamic import grow
     from dvc_pin.planning.shortcut import shortcut
 
@@ -228,6 +240,13 @@ def lazy_search(query: Query, t0: float) -> PlanResult:
                 f"{sides[1]}, none shared)")))
         if _refuse_unseen(query, list(zip(path[:-1], path[1:], strict=True))):
             continue  # edges whose inner points lose the target: rejected, search again
+        if opts.batch_collision:  # the visible prefix's unchecked edges in one call
+            prefix = []
+            for u, v in zip(path[:-1], path[1:], strict=True):
+                if time.perf_counter() >= deadline or not check_visibility(query, u, v, key):
+                    break
+                prefix.append((u, v))
+            certify_collisions(query, prefix)
         for u, v in zip(path[:-1], path[1:], strict=True):
             if time.perf_counter() >= deadline or not check_edge(query, u, v, key):
                 break  # a rejected edge: search again; the deadline: reported at the top
