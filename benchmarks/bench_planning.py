@@ -222,6 +222,8 @@ def main() -> None:
     parser.add_argument("--only", default=None,
                         help="comma-separated query indices to run (the others are drawn, not run)")
     parser.add_argument("--profile", default=None, help="cProfile the lazy queries into this file")
+    parser.add_argument("--profile-only", default=None,
+                        help="comma-separated query indices to profile (default: every lazy query)")
     args = parser.parse_args()
     if args.small:
         args.vertices, args.neighbours = 200, 20
@@ -303,10 +305,12 @@ def main() -> None:
         if "lazy" not in schemes:
             continue
         budget = {} if args.max_time is None else {"max_time": args.max_time}
-        if profiler is not None:
+        profiled = profiler is not None and (args.profile_only is None
+                                             or i in {int(x) for x in args.profile_only.split(",")})
+        if profiled:
             profiler.enable()
         timed = _timed(roadmap.plan, q_a, q_b, target, visibility, **budget)
-        if profiler is not None:
+        if profiled:
             profiler.disable()
         for column, value in zip(out["lazy"], timed, strict=True):
             column.append(value)

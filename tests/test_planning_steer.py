@@ -331,3 +331,22 @@ def test_a_query_batching_its_collision_checks_returns_the_same_certified_path(c
         assert (mine.collision_free, mine.evaluations, mine.distance_queries, mine.when) == (
             theirs.collision_free, theirs.evaluations, theirs.distance_queries, theirs.when)
         np.testing.assert_allclose(mine.clearance_lower_bound, theirs.clearance_lower_bound, rtol=1e-9)
+
+
+def test_vertices_added_as_a_batch_get_the_edges_of_adding_them_one_by_one(cell, tiny):
+    from dvc_pin.planning.added import _add_vertex, _add_vertices
+
+    q_a, q_b = _seeing_ends(cell, seed=3)
+    rng = np.random.default_rng(8)
+    Q = np.clip(q_a + rng.normal(0.0, 0.4, size=(40, len(q_a))), cell["robot"].lower, cell["robot"].upper)
+    for join_ends, near_ends in ((False, True), (True, False)):
+        one, batch = (Query(tiny, q_a, q_b, cell["target"], cell["visibility"]) for _ in range(2))
+        _add_vertex(one, Q[0], 5, join_ends, near_ends)  # the pool made, then a batch after it
+        _add_vertex(batch, Q[0], 5, join_ends, near_ends)
+        ids = [_add_vertex(one, q, 5, join_ends, near_ends) for q in Q[1:]]
+        assert _add_vertices(batch, Q[1:], 5, join_ends, near_ends) == ids
+        def edges(query, u):  # (neighbour, weight) in the overlay's order
+            return [(v, d["weight"], d["certified"]) for v, d in query._overlay.neighbours(u)]
+
+        for u in [*ids, -1, -2]:
+            assert edges(one, u) == edges(batch, u)

@@ -49,6 +49,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 from scipy.spatial import cKDTree
 
+from dvc_pin.planning.added import _add_vertex, _add_vertices, _edge_data
 from dvc_pin.planning.protocols import clearance_lower_bound
 from dvc_pin.planning.search import seeing_mask
 
@@ -73,12 +74,6 @@ UNIFORM_MAX_DRAWS = 65_536  # draws of one call at most (a target seen from few 
 def spread(dynamic_spread: float, round_: int) -> float:
     """``σ_r = 2^(r − 2) · dynamic_spread`` [rad], the joint perturbation of round ``r``."""
     return float(dynamic_spread) * 2.0 ** (round_ - 2)
-
-
-def _edge_data(weight: float) -> dict[str, object]:
-    """An unchecked edge's data, of length ``weight`` [rad] (certified on first use)."""
-    return {"weight": weight, "certified": False, "evaluations": 0,
-            "distance_queries": 0, "clearance_lower_bound": float("nan")}
 
 
 def grow(query: Query, rng: np.random.Generator, round_: int, deadline: float,
@@ -173,77 +168,6 @@ def _join(query: Query, a: int, b: int) -> None:
         query._overlay.add_edge(a, b, data)
 
 
-class _Pool:
-    """The seeing roadmap vertices and the query's added ones, as growing arrays (ids, points).
-
-    Built once per query and appended to as vertices are added, so the ``k`` nearest of a
-    new vertex cost one vectorised distance, not a rebuild of the arrays per vertex.
-    """
-
-    def __init__(self, ids: np.ndarray, points: np.ndarray, extra: int):
-        self.size = len(ids)
-        self.extra = extra  # how many of them the query added (the last ones)
-        capacity = max(64, 2 * self.size)
-        self.ids = np.empty(capacity, dtype=np.int64)
-        self.points = np.empty((capacity, points.shape[1]))
-        self.ids[:self.size], self.points[:self.size] = ids, points
-
-    def append(self, vertex: int, q: np.ndarray) -> None:
-        if self.size == len(self.ids):
-            self.ids = np.concatenate([self.ids, np.empty_like(self.ids)])
-            self.points = np.vstack([self.points, np.empty_like(self.points)])
-        self.ids[self.size], self.points[self.size] = vertex, q
-        self.size += 1
-        self.extra += 1
-
-
-def _pool(query: Query) -> _Pool:
-    """The query's :class:`_Pool` (made on first use, or anew if vertices came another way)."""
-    n = query.n_base
-    extra = query.extra_vertices
-    pool = query.dynamic_pool
-    if isinstance(pool, _Pool) and pool.extra == len(extra):
-        return pool
-    cache = query.roadmap.visibility_cache
-    key = cache.key(query.visibility_checker, query.target)
-    mask = cache.mask(key, lambda start: seeing_mask(query.visibility_checker,
-                                                     query.roadmap.vertices[start:n], query.target), n)
-    seeing = np.flatnonzero(mask)
-    ids = np.concatenate([seeing, np.fromiter(extra, dtype=np.int64, count=len(extra))])
-    points = query.roadmap.vertices[seeing]
-    if extra:
-        points = np.vstack([points, np.array(list(extra.values()))])
-    query.dynamic_pool = pool = _Pool(ids, points.reshape(-1, query.roadmap.robot.nq), len(extra))
-    return pool
-
-
-def _add_vertex(query: Query, q: np.ndarray, k: int, join_ends: bool, near_ends: bool = False) -> int:
-    """Add ``q`` to the query, joined to its ``k`` nearest seeing vertices (and to start and goal).
-
-    ``join_ends``: joined to the start and the goal whatever their distance; ``near_ends``:
-    to those of them no further than the farthest of the ``k`` (an end counts among its
-    nearest, as its seeing vertices do).
-    """
-    pool = _pool(query)
-    extra = query.extra_vertices
-    new_id = query.n_base + len(extra)
-    ids, points = pool.ids[:pool.size], pool.points[:pool.size]
-    radius = np.inf
-    if len(ids):  # the k nearest by one vectorised distance (no tree to build per vertex)
-        d = np.linalg.norm(points - q, axis=1)
-        m = min(k, len(ids))
-        nearest = np.argpartition(d, m - 1)[:m]
-        for i in nearest[np.argsort(d[nearest], kind="stable")].tolist():
-            query._overlay.add_edge(new_id, int(ids[i]), _edge_data(float(d[i])))
-        radius = float(d[nearest].max())
-    extra[new_id] = q
-    pool.append(new_id, q)
-    for end in (START, GOAL):
-        if join_ends or (near_ends and np.linalg.norm(q - query._q(end)) <= radius):
-            query._overlay.join(end, new_id, _edge_data(float(np.linalg.norm(q - query._q(end)))))
-    return new_id
-
-
 def _draw(query: Query, rng: np.random.Generator, round_: int, deadline: float) -> int:
     """Add up to ``dynamic_samples`` drawn seeing, collision-free vertices; how many were added."""
     opts = query.options
@@ -265,8 +189,8 @@ def _draw(query: Query, rng: np.random.Generator, round_: int, deadline: float) 
             break
         if checker.is_valid(q):
             kept.append(q)
-    for q in kept:
-        _add_vertex(query, q, int(query.k_connect), join_ends=True)
+    if kept:
+        _add_vertices(query, np.array(kept), int(query.k_connect), join_ends=True)
     return len(kept)
 
 
@@ -290,12 +214,15 @@ def _draw_uniform(query: Query, rng: np.random.Generator, n: int, deadline: floa
     while added < n and draws < cap and time.perf_counter() < deadline:
         qs = rng.uniform(robot.lower, robot.upper, size=(UNIFORM_BATCH, robot.nq))
         draws += UNIFORM_BATCH
+        kept: list[np.ndarray] = []
         for q in qs[seeing_mask(query.visibility_checker, qs, query.target)]:
-            if added >= n or time.perf_counter() >= deadline:
+            if added + len(kept) >= n or time.perf_counter() >= deadline:
                 break
             if checker.is_valid(q):
-                _add_vertex(query, q, UNIFORM_NEIGHBOURS, join_ends=False, near_ends=True)
-                added += 1
+                kept.append(q)
+        if kept:  # joined in the order drawn, each to the vertices before it
+            _add_vertices(query, np.array(kept), UNIFORM_NEIGHBOURS, join_ends=False, near_ends=True)
+            added += len(kept)
     return added
 
 

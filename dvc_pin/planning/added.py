@@ -1,0 +1,121 @@
+"""The vertices dynamic sampling adds to a query, joined to their nearest seeing vertices.
+
+:func:`_add_vertices` joins each new vertex to its ``k`` nearest among the roadmap's
+vertices that see the target and the vertices the query added before it (and to the
+start and the goal, see :func:`_add_vertex`), by edges left unchecked: they are
+certified on first use like a lazy roadmap's. The candidates live in a :class:`_Pool`
+of growing arrays made once per query, and a batch of new vertices gets its distances
+in one array operation, each row masked to the vertices before it, so the graph is the
+one adding them one by one gives.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from dvc_pin.planning.search import seeing_mask
+
+if TYPE_CHECKING:
+    from dvc_pin.planning.query import Query
+
+START, GOAL = -1, -2
+
+
+def _edge_data(weight: float) -> dict[str, object]:
+    """An unchecked edge's data, of length ``weight`` [rad] (certified on first use)."""
+    return {"weight": weight, "certified": False, "evaluations": 0,
+            "distance_queries": 0, "clearance_lower_bound": float("nan")}
+
+
+class _Pool:
+    """The seeing roadmap vertices and the query's added ones, as growing arrays (ids, points).
+
+    Built once per query and appended to as vertices are added, so the ``k`` nearest of a
+    new vertex cost one vectorised distance, not a rebuild of the arrays per vertex.
+    """
+
+    def __init__(self, ids: np.ndarray, points: np.ndarray, extra: int):
+        self.size = len(ids)
+        self.extra = extra  # how many of them the query added (the last ones)
+        capacity = max(64, 2 * self.size)
+        self.ids = np.empty(capacity, dtype=np.int64)
+        self.points = np.empty((capacity, points.shape[1]))
+        self.ids[:self.size], self.points[:self.size] = ids, points
+
+    def append(self, vertex: int, q: np.ndarray) -> None:
+        if self.size == len(self.ids):
+            self.ids = np.concatenate([self.ids, np.empty_like(self.ids)])
+            self.points = np.vstack([self.points, np.empty_like(self.points)])
+        self.ids[self.size], self.points[self.size] = vertex, q
+        self.size += 1
+        self.extra += 1
+
+
+def _pool(query: Query) -> _Pool:
+    """The query's :class:`_Pool` (made on first use, or anew if vertices came another way)."""
+    n = query.n_base
+    extra = query.extra_vertices
+    pool = query.dynamic_pool
+    if isinstance(pool, _Pool) and pool.extra == len(extra):
+        return pool
+    cache = query.roadmap.visibility_cache
+    key = cache.key(query.visibility_checker, query.target)
+    mask = cache.mask(key, lambda start: seeing_mask(query.visibility_checker,
+                                                     query.roadmap.vertices[start:n], query.target), n)
+    seeing = np.flatnonzero(mask)
+    ids = np.concatenate([seeing, np.fromiter(extra, dtype=np.int64, count=len(extra))])
+    points = query.roadmap.vertices[seeing]
+    if extra:
+        points = np.vstack([points, np.array(list(extra.values()))])
+    query.dynamic_pool = pool = _Pool(ids, points.reshape(-1, query.roadmap.robot.nq), len(extra))
+    return pool
+
+
+def _add_vertex(query: Query, q: np.ndarray, k: int, join_ends: bool, near_ends: bool = False) -> int:
+    """Add ``q`` to the query, joined to its ``k`` nearest seeing vertices (and to start and goal).
+
+    ``join_ends``: joined to the start and the goal whatever their distance; ``near_ends``:
+    to those of them no further than the farthest of the ``k`` (an end counts among its
+    nearest, as its seeing vertices do).
+    """
+    return _add_vertices(query, np.asarray(q, float)[None], k, join_ends, near_ends)[0]
+
+
+def _add_vertices(query: Query, Q: np.ndarray, k: int, join_ends: bool, near_ends: bool = False) -> list[int]:
+    """:func:`_add_vertex` for each row of ``Q`` in turn, the distances in one array operation.
+
+    Row ``i``'s candidates are the pool (seeing and earlier added vertices) and rows
+    ``j < i`` (those added before it); the others are masked with an infinite distance,
+    so each row gets the neighbours, in the order, that adding the rows one by one gives.
+    """
+    pool = _pool(query)
+    extra = query.extra_vertices
+    B = len(Q)
+    size = pool.size
+    ids0 = pool.ids[:size].copy()
+    first = query.n_base + len(extra)
+    d_pool = np.linalg.norm(pool.points[:size][None, :, :] - Q[:, None, :], axis=2)  # (B, pool)
+    d_rows = np.linalg.norm(Q[None, :, :] - Q[:, None, :], axis=2)  # (B, B), row i to row j
+    d_rows[np.triu_indices(B)] = np.inf  # only rows added before
+    D = np.hstack([d_pool, d_rows])
+    ids = np.concatenate([ids0, first + np.arange(B)])
+    new_ids: list[int] = []
+    for i, q in enumerate(Q):
+        new_id = first + i
+        radius = np.inf
+        m = min(k, size + i)
+        if m:  # the k nearest by one vectorised distance (no tree to build per vertex)
+            d = D[i]
+            nearest = np.argpartition(d, m - 1)[:m]
+            for j in nearest[np.argsort(d[nearest], kind="stable")].tolist():
+                query._overlay.add_edge(new_id, int(ids[j]), _edge_data(float(d[j])))
+            radius = float(d[nearest].max())
+        extra[new_id] = q
+        pool.append(new_id, q)
+        for end in (START, GOAL):
+            if join_ends or (near_ends and np.linalg.norm(q - query._q(end)) <= radius):
+                query._overlay.join(end, new_id, _edge_data(float(np.linalg.norm(q - query._q(end)))))
+        new_ids.append(new_id)
+    return new_ids
