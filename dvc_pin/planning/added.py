@@ -101,21 +101,24 @@ def _add_vertices(query: Query, Q: np.ndarray, k: int, join_ends: bool, near_end
     d_rows[np.triu_indices(B)] = np.inf  # only rows added before
     D = np.hstack([d_pool, d_rows])
     ids = np.concatenate([ids0, first + np.arange(B)])
+    m = np.minimum(k, size + np.arange(B))  # row i: the k nearest, or all it has
+    width = min(k, D.shape[1])
+    near = np.zeros((B, 0), dtype=np.int64)
+    if width:  # every row's k smallest, then sorted (a row with fewer has inf past its m)
+        near = np.argpartition(D, width - 1, axis=1)[:, :width]
+        near = np.take_along_axis(near, np.argsort(np.take_along_axis(D, near, 1), axis=1, kind="stable"), 1)
+    d_near = np.take_along_axis(D, near, 1)
+    radius = np.where(m > 0, d_near[np.arange(B), np.maximum(m, 1) - 1] if width else np.inf, np.inf)
+    d_ends = {end: np.linalg.norm(Q - query._q(end), axis=1) for end in (START, GOAL)}
     new_ids: list[int] = []
     for i, q in enumerate(Q):
         new_id = first + i
-        radius = np.inf
-        m = min(k, size + i)
-        if m:  # the k nearest by one vectorised distance (no tree to build per vertex)
-            d = D[i]
-            nearest = np.argpartition(d, m - 1)[:m]
-            for j in nearest[np.argsort(d[nearest], kind="stable")].tolist():
-                query._overlay.add_edge(new_id, int(ids[j]), _edge_data(float(d[j])))
-            radius = float(d[nearest].max())
+        for j, d in zip(ids[near[i, :m[i]]].tolist(), d_near[i, :m[i]].tolist(), strict=True):
+            query._overlay.add_edge(new_id, j, _edge_data(d))
         extra[new_id] = q
         pool.append(new_id, q)
         for end in (START, GOAL):
-            if join_ends or (near_ends and np.linalg.norm(q - query._q(end)) <= radius):
-                query._overlay.join(end, new_id, _edge_data(float(np.linalg.norm(q - query._q(end)))))
+            if join_ends or (near_ends and d_ends[end][i] <= radius[i]):
+                query._overlay.join(end, new_id, _edge_data(float(d_ends[end][i])))
         new_ids.append(new_id)
     return new_ids
