@@ -27,20 +27,27 @@ machine; success, median and slowest wall time):
 =======  ============================  =============================  ==========================
 ends     paper                         restart (≤ 100 calls)          lazy (default: 10 s)
 =======  ============================  =============================  ==========================
-work     50/50, 447 ms, 1.43 s         49/50, 481 ms, 8.61 s          50/50, 22 ms, 0.30 s
-any      7/10, 1.27 s, 7.66 s          5/10, 3.91 s, 11.1 s           50/50, 34 ms, 3.49 s
-uniform  1/10, 8.71 s, 13.0 s          1/10, 10.2 s, 12.5 s           50/50, 102 ms, 6.73 s
+work     50/50, 447 ms, 1.43 s         49/50, 481 ms, 8.61 s          50/50, 20 ms, 0.19 s
+any      7/10, 1.27 s, 7.66 s          5/10, 3.91 s, 11.1 s           50/50, 42 ms, 2.08 s
+uniform  1/10, 8.71 s, 13.0 s          1/10, 10.2 s, 12.5 s           50/50, 33 ms, 2.19 s
 =======  ============================  =============================  ==========================
 
 (paper and restart spend 7–17 s on each query they fail with any or uniform ends, so
 those ran on 10 queries.) The slow lazy queries are those with one end reaching back
 over its head (elbow folded past its stretched posture): its seeing neighbours form a
 component of about 200 vertices apart from the main one, and the path found unfolds the
-arm through vertices that dynamic sampling draws uniformly over the seeing set (2–5
-rounds, 1000–3600 vertices tried). With ``--max-time 2`` lazy solved 46/50 (any, 31 ms,
-2.15 s) and 47/50 (uniform, 91 ms, 2.14 s): the 2 s the issue asks of the slowest query
-cost 4 and 3 queries that 10 s solves, which is why the default stays 10 s; the work
-ends meet it (0.30 s, the first query computing the kept edge poses).
+arm through vertices that dynamic sampling draws uniformly over the seeing set (2–6
+rounds, 1000–3300 vertices tried). Their time goes to dynamic sampling (about two
+thirds: joining the drawn vertices to their nearest, the rejection sampling's FK and
+``is_valid``, steering, IK), the inner-point sweeps of the new edges and the subgraph
+rebuilds after each round; collision and visibility checks of edges are under a tenth.
+The same run with the code before the batched FK, the growing vertex arrays, the
+batched steering and ``check_many`` on a path's edges: any 50/50, 64 ms, 5.73 s (CPU
+slowest 3.70 s, now 1.42 s); uniform 50/50, 101 ms, 6.04 s (CPU 6.03 s, now 2.18 s).
+With ``--max-time 2`` lazy solved 49/50 (any) and 47/50 (uniform) on a loaded machine
+(load 2.6 on 2 cores: wall time ran up to 1.6 times the CPU time, and two of the
+uniform queries lost take 0.5 s unloaded): the budget is wall time, so the default stays
+10 s; the work ends meet 2 s (0.19 s, the first query computing the kept edge poses).
 
 The issue's figures are for 1000 vertices / 100 neighbours, eager. ``--small`` runs 200 / 20
 (a quick look on a shared machine).
@@ -56,7 +63,11 @@ the 1000/100 eager build takes minutes with self-collision on, the queries secon
 
 Run: ``python benchmarks/bench_planning.py [--vertices 1000 --neighbours 100 --queries 50]
 [--small] [--lazy] [--workers N] [--cache DIR] [--samplers joints,view] [--verbose]
-[--ends work|any|uniform] [--schemes paper,restart,lazy] [--diagnose]``. ``--diagnose`` prints, for each
+[--ends work|any|uniform] [--schemes paper,restart,lazy] [--diagnose] [--only I,J]
+[--profile FILE [--profile-only I,J]]``. ``--only`` runs the given query indices (the
+others are drawn, so the queries are the same, but not run: the roadmap then lacks the
+vertices their dynamic sampling would have kept); ``--profile`` writes a cProfile of
+the lazy queries (or of those in ``--profile-only``). ``--diagnose`` prints, for each
 failing lazy query, its ends' certified links to seeing vertices and the components of
 the seeing subgraph they reach.
 """

@@ -73,9 +73,9 @@ class LazyOptions:
 
     Attributes:
         max_time: wall-time budget of the query [s] (None: none). 10 s by default: on the
-            bin-picking cell the hardest queries solved take 3–7 s (ends in another IK
-            branch, joined by dynamic sampling); 2 s loses some of them
-            (``benchmarks/bench_planning.py`` gives the figures).
+            bin-picking cell the hardest queries solved take about 2 s (ends in another
+            IK branch, joined by dynamic sampling) and more on a loaded machine; 2 s
+            loses some of them (``benchmarks/bench_planning.py`` gives the figures).
         max_expansions: vertices settled over all the query's searches (None: none).
         dynamic: add seeing vertices when the seeing subgraph holds no path.
         dynamic_samples: vertices added per round of dynamic sampling.
