@@ -69,6 +69,7 @@ UNIFORM_NEIGHBOURS = 15  # seeing vertices a uniformly drawn vertex is joined to
 UNIFORM_BATCH = 1024  # configurations drawn at a time by _draw_uniform
 UNIFORM_DRAWS_PER_VERTEX = 500  # draws per vertex wanted before _draw_uniform stops
 UNIFORM_MAX_DRAWS = 65_536  # draws of one call at most (a target seen from few configurations)
+_JOIN_CHUNK = 64  # uniformly drawn vertices joined to their nearest at a time
 
 
 def spread(dynamic_spread: float, round_: int) -> float:
@@ -211,18 +212,22 @@ def _draw_uniform(query: Query, rng: np.random.Generator, n: int, deadline: floa
     checker = query.roadmap.collision_checker
     added = draws = 0
     cap = min(n * UNIFORM_DRAWS_PER_VERTEX, UNIFORM_MAX_DRAWS)
-    while added < n and draws < cap and time.perf_counter() < deadline:
+    kept: list[np.ndarray] = []
+    while added + len(kept) < n and draws < cap and time.perf_counter() < deadline:
         qs = rng.uniform(robot.lower, robot.upper, size=(UNIFORM_BATCH, robot.nq))
         draws += UNIFORM_BATCH
-        kept: list[np.ndarray] = []
         for q in qs[seeing_mask(query.visibility_checker, qs, query.target)]:
             if added + len(kept) >= n or time.perf_counter() >= deadline:
                 break
             if checker.is_valid(q):
                 kept.append(q)
-        if kept:  # joined in the order drawn, each to the vertices before it
-            _add_vertices(query, np.array(kept), UNIFORM_NEIGHBOURS, join_ends=False, near_ends=True)
-            added += len(kept)
+        if len(kept) >= _JOIN_CHUNK:  # joined in the order drawn, each to the vertices before it
+            added += len(_add_vertices(query, np.array(kept), UNIFORM_NEIGHBOURS, join_ends=False,
+                                       near_ends=True))
+            kept = []
+    if kept:
+        added += len(_add_vertices(query, np.array(kept), UNIFORM_NEIGHBOURS, join_ends=False,
+                                   near_ends=True))
     return added
 
 
