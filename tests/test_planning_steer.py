@@ -16,7 +16,7 @@ from dvc_pin.planning import Query, Roadmap, SerialExecutor
 from dvc_pin.planning.edge_poses import EDGE_SAMPLES, EdgePoses
 from dvc_pin.planning.graph import weighted_edges
 from dvc_pin.planning.search import SLACK, interior_sees, seeing_mask
-from dvc_pin.planning.steer import project, steer
+from dvc_pin.planning.steer import project, steer, steer_many
 
 DENSE = 2000
 
@@ -109,6 +109,24 @@ def test_steered_chains_run_from_end_to_end_and_see_the_target(cell):
     assert np.mean(seen) >= 0.9
     for chain in chains:  # consecutive waypoints close: the chain is cut where they are not
         assert np.all(np.linalg.norm(np.diff(chain, axis=0), axis=1) <= 3.0 * 0.15 + 1e-12)
+
+
+def test_steering_many_pairs_at_once_gives_each_pair_its_own_chains(cell):
+    ends = _seeing_ends(cell, seed=11, k=4)
+    behind = ends[0].copy()  # a pair with an end behind whose camera the target is: no chain
+    pairs = [(ends[0], ends[1]), (ends[2], ends[3]), (ends[1], ends[2])]
+    target = cell["target"]
+    many = steer_many(cell["visibility"], pairs, target, 0.15)
+    assert len(many) == len(pairs)
+    for (q_a, q_b), chains in zip(pairs, many, strict=True):
+        alone = steer(cell["visibility"], q_a, q_b, target, 0.15)
+        assert len(chains) == len(alone) and chains
+        for got, want in zip(chains, alone, strict=True):
+            np.testing.assert_allclose(got, want, atol=1e-9)
+    camera = cell["robot"].fk(behind, cell["scene"].camera_frame)
+    at_back = camera.translation - 0.5 * camera.rotation[:, 2]  # behind the camera at ``behind``
+    assert steer_many(cell["visibility"], [(behind, ends[1])], at_back, 0.15) == [[]]
+    assert steer_many(cell["visibility"], [], target, 0.15) == []
 
 
 # ------------------------------------------------------------------ kept edge poses
@@ -246,3 +264,89 @@ def test_uniform_draws_are_seeing_collision_free_and_joined_near(cell, tiny):
     assert _draw_uniform(blind, np.random.default_rng(0), 2, deadline=np.inf) == 0
     assert not blind.extra_vertices and 2 * UNIFORM_DRAWS_PER_VERTEX < 10**4
     assert [uniform_count(100, r) for r in range(4)] == [0, 100, 200, 400]  # none in round 0, then doubling
+
+
+def test_added_vertices_join_their_nearest_seeing_vertices_as_a_brute_force_finds_them(cell, tiny):
+    from dvc_pin.planning.dynamic import _add_vertex
+
+    q_a, q_b = _seeing_ends(cell, seed=3)
+    query = Query(tiny, q_a, q_b, cell["target"], cell["visibility"])
+    n0 = tiny.vertices.shape[0]
+    seeing = np.flatnonzero(seeing_mask(cell["visibility"], tiny.vertices, cell["target"]))
+    rng = np.random.default_rng(5)
+    for i in range(140):  # more than the pool's first capacity, so it grows
+        q = np.clip(q_a + rng.normal(0.0, 0.3, size=q_a.shape), cell["robot"].lower, cell["robot"].upper)
+        k = 1 + i % 6
+        new = _add_vertex(query, q, k, join_ends=False)
+        assert new == n0 + i
+        ids = np.concatenate([seeing, np.arange(n0, new)])  # brute force over what existed before it
+        points = np.vstack([tiny.vertices[seeing], *[query.extra_vertices[u][None] for u in range(n0, new)]])
+        d = np.linalg.norm(points - q, axis=1)
+        want = set(ids[np.argsort(d, kind="stable")[:min(k, len(ids))]].tolist())
+        joined = {v for v in query._overlay.extra[new] if v < new}
+        assert joined == want
+        for v in joined:
+            np.testing.assert_allclose(query._overlay.edge(new, v)["weight"],
+                                       np.linalg.norm(q - query._q(v)), rtol=1e-12)
+
+
+# ------------------------------------------------------------------ a path's edges certified in one call
+def test_batched_collision_verdicts_are_those_of_check_one_by_one(cell):
+    from dvc_pin.planning.batched import BatchVerdict, certify_collisions
+    from dvc_pin.planning.protocols import clearance_lower_bound
+
+    lazy = Roadmap.build(cell["robot"], cell["scene"], cell["collision"], n_vertices=30, k_neighbours=6,
+                         seed=5, lazy=True, executor=SerialExecutor(), progress=False)
+    q_a, q_b = _seeing_ends(cell, seed=3)
+    query = Query(lazy, q_a, q_b, cell["target"], cell["visibility"])
+    edges = [(int(u), int(v)) for u, v in lazy.graph.edges]  # unchecked (lazy)
+    lazy.graph.edges[edges[0]]["certified"] = True  # as if certified before: not checked again
+    certified = certify_collisions(query, edges)
+    free = 0
+    for u, v in edges:
+        verdict = query.collision.get((min(u, v), max(u, v)))
+        if (u, v) == edges[0]:
+            assert verdict is None
+            continue
+        one = cell["collision"].check(query._q(u), query._q(v))
+        if not one.collision_free:
+            assert verdict is None  # left for check (its witness and reason)
+            continue
+        free += 1
+        assert isinstance(verdict, BatchVerdict) and verdict.collision_free
+        assert (verdict.evaluations, verdict.distance_queries) == (one.evaluations, one.distance_queries)
+        np.testing.assert_allclose(clearance_lower_bound(verdict), one.clearance_lower_bound, rtol=1e-9)
+    assert certified == free and 0 < free < len(edges) - 1  # both kinds present
+    assert certify_collisions(query, edges) == 0  # nothing twice
+
+
+def test_a_query_batching_its_collision_checks_returns_the_same_certified_path(cell, tiny):
+    q_a, q_b = _seeing_ends(cell, seed=11)  # dynamic sampling and steering needed
+    args = (q_a, q_b, cell["target"], cell["visibility"])
+    batched = Query(pickle.loads(pickle.dumps(tiny)), *args, max_time=60.0).run()
+    one_by_one = Query(pickle.loads(pickle.dumps(tiny)), *args, max_time=60.0, batch_collision=False).run()
+    _assert_dense(cell, batched)
+    assert batched.nodes == one_by_one.nodes and batched.dijkstra_calls == one_by_one.dijkstra_calls
+    for mine, theirs in zip(batched.edge_collision, one_by_one.edge_collision, strict=True):
+        assert (mine.collision_free, mine.evaluations, mine.distance_queries, mine.when) == (
+            theirs.collision_free, theirs.evaluations, theirs.distance_queries, theirs.when)
+        np.testing.assert_allclose(mine.clearance_lower_bound, theirs.clearance_lower_bound, rtol=1e-9)
+
+
+def test_vertices_added_as_a_batch_get_the_edges_of_adding_them_one_by_one(cell, tiny):
+    from dvc_pin.planning.added import _add_vertex, _add_vertices
+
+    q_a, q_b = _seeing_ends(cell, seed=3)
+    rng = np.random.default_rng(8)
+    Q = np.clip(q_a + rng.normal(0.0, 0.4, size=(40, len(q_a))), cell["robot"].lower, cell["robot"].upper)
+    for join_ends, near_ends in ((False, True), (True, False)):
+        one, batch = (Query(tiny, q_a, q_b, cell["target"], cell["visibility"]) for _ in range(2))
+        _add_vertex(one, Q[0], 5, join_ends, near_ends)  # the pool made, then a batch after it
+        _add_vertex(batch, Q[0], 5, join_ends, near_ends)
+        ids = [_add_vertex(one, q, 5, join_ends, near_ends) for q in Q[1:]]
+        assert _add_vertices(batch, Q[1:], 5, join_ends, near_ends) == ids
+        def edges(query, u):  # (neighbour, weight) in the overlay's order
+            return [(v, d["weight"], d["certified"]) for v, d in query._overlay.neighbours(u)]
+
+        for u in [*ids, -1, -2]:
+            assert edges(one, u) == edges(batch, u)

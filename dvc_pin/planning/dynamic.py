@@ -49,6 +49,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 from scipy.spatial import cKDTree
 
+from dvc_pin.planning.added import _add_vertex, _add_vertices, _edge_data
 from dvc_pin.planning.protocols import clearance_lower_bound
 from dvc_pin.planning.search import seeing_mask
 
@@ -68,16 +69,12 @@ UNIFORM_NEIGHBOURS = 15  # seeing vertices a uniformly drawn vertex is joined to
 UNIFORM_BATCH = 1024  # configurations drawn at a time by _draw_uniform
 UNIFORM_DRAWS_PER_VERTEX = 500  # draws per vertex wanted before _draw_uniform stops
 UNIFORM_MAX_DRAWS = 65_536  # draws of one call at most (a target seen from few configurations)
+_JOIN_CHUNK = 64  # uniformly drawn vertices joined to their nearest at a time
 
 
 def spread(dynamic_spread: float, round_: int) -> float:
     """``σ_r = 2^(r − 2) · dynamic_spread`` [rad], the joint perturbation of round ``r``."""
     return float(dynamic_spread) * 2.0 ** (round_ - 2)
-
-
-def _edge_data(q_a: np.ndarray, q_b: np.ndarray) -> dict[str, object]:
-    return {"weight": float(np.linalg.norm(q_a - q_b)), "certified": False, "evaluations": 0,
-            "distance_queries": 0, "clearance_lower_bound": float("nan")}
 
 
 def grow(query: Query, rng: np.random.Generator, round_: int, deadline: float,
@@ -113,7 +110,7 @@ def steer_between(query: Query, reach: tuple[np.ndarray, np.ndarray], round_: in
     nearest seeing vertices; a waypoint that fails cuts the chain. Their edges are
     certified on first use like every other.
     """
-    from dvc_pin.planning.steer import steer
+    from dvc_pin.planning.steer import steer_many
 
     from_start, from_goal = (np.asarray(r, dtype=np.int64) for r in reach)
     checker = query.visibility_checker
@@ -130,12 +127,13 @@ def steer_between(query: Query, reach: tuple[np.ndarray, np.ndarray], round_: in
         pair = (int(X[flat // len(Y)]), int(Y[flat % len(Y)]))
         if pair not in query.steered:
             pairs.append(pair)
+    if time.perf_counter() >= deadline:
+        return 0
+    query.steered.update(pairs)
     added = 0
-    for x, y in pairs:
-        if time.perf_counter() >= deadline:
-            break
-        query.steered.add((x, y))
-        for chain in steer(query.visibility_checker, query._q(x), query._q(y), query.target, STEER_STEP):
+    chains = steer_many(checker, [(query._q(x), query._q(y)) for x, y in pairs], query.target, STEER_STEP)
+    for (x, y), pair_chains in zip(pairs, chains, strict=True):
+        for chain in pair_chains:
             added += _add_chain(query, x, y, chain, deadline)
     return added
 
@@ -162,47 +160,13 @@ def _add_chain(query: Query, x: int, y: int, chain: np.ndarray, deadline: float)
 
 
 def _join(query: Query, a: int, b: int) -> None:
-    data = _edge_data(query._q(a), query._q(b))
+    data = _edge_data(float(np.linalg.norm(query._q(a) - query._q(b))))
     if a < 0 or b < 0:
         end, other = (a, b) if a < 0 else (b, a)
         if other >= 0:
             query._overlay.join(end, other, data)
     else:
         query._overlay.add_edge(a, b, data)
-
-
-def _add_vertex(query: Query, q: np.ndarray, k: int, join_ends: bool, near_ends: bool = False) -> int:
-    """Add ``q`` to the query, joined to its ``k`` nearest seeing vertices (and to start and goal).
-
-    ``join_ends``: joined to the start and the goal whatever their distance; ``near_ends``:
-    to those of them no further than the farthest of the ``k`` (an end counts among its
-    nearest, as its seeing vertices do).
-    """
-    n = query.n_base
-    cache = query.roadmap.visibility_cache
-    key = cache.key(query.visibility_checker, query.target)
-    mask = cache.mask(key, lambda start: seeing_mask(query.visibility_checker,
-                                                     query.roadmap.vertices[start:n], query.target), n)
-    new_id = n + len(query.extra_vertices)
-    seeing = np.flatnonzero(mask)
-    extra = query.extra_vertices
-    ids = np.concatenate([seeing, np.fromiter(extra, dtype=np.int64, count=len(extra))])
-    points = query.roadmap.vertices[seeing]
-    if extra:
-        points = np.vstack([points, np.array(list(extra.values()))])
-    extra[new_id] = q
-    radius = np.inf
-    if len(ids):  # the k nearest by one vectorised distance (no tree to build per vertex)
-        d = np.linalg.norm(points - q, axis=1)
-        m = min(k, len(ids))
-        nearest = np.argpartition(d, m - 1)[:m]
-        for i in nearest[np.argsort(d[nearest], kind="stable")].tolist():
-            query._overlay.add_edge(new_id, int(ids[i]), _edge_data(q, points[i]))
-        radius = float(d[nearest].max())
-    for end in (START, GOAL):
-        if join_ends or (near_ends and np.linalg.norm(q - query._q(end)) <= radius):
-            query._overlay.join(end, new_id, _edge_data(q, query._q(end)))
-    return new_id
 
 
 def _draw(query: Query, rng: np.random.Generator, round_: int, deadline: float) -> int:
@@ -226,8 +190,8 @@ def _draw(query: Query, rng: np.random.Generator, round_: int, deadline: float) 
             break
         if checker.is_valid(q):
             kept.append(q)
-    for q in kept:
-        _add_vertex(query, q, int(query.k_connect), join_ends=True)
+    if kept:
+        _add_vertices(query, np.array(kept), int(query.k_connect), join_ends=True)
     return len(kept)
 
 
@@ -248,15 +212,22 @@ def _draw_uniform(query: Query, rng: np.random.Generator, n: int, deadline: floa
     checker = query.roadmap.collision_checker
     added = draws = 0
     cap = min(n * UNIFORM_DRAWS_PER_VERTEX, UNIFORM_MAX_DRAWS)
-    while added < n and draws < cap and time.perf_counter() < deadline:
+    kept: list[np.ndarray] = []
+    while added + len(kept) < n and draws < cap and time.perf_counter() < deadline:
         qs = rng.uniform(robot.lower, robot.upper, size=(UNIFORM_BATCH, robot.nq))
         draws += UNIFORM_BATCH
         for q in qs[seeing_mask(query.visibility_checker, qs, query.target)]:
-            if added >= n or time.perf_counter() >= deadline:
+            if added + len(kept) >= n or time.perf_counter() >= deadline:
                 break
             if checker.is_valid(q):
-                _add_vertex(query, q, UNIFORM_NEIGHBOURS, join_ends=False, near_ends=True)
-                added += 1
+                kept.append(q)
+        if len(kept) >= _JOIN_CHUNK:  # joined in the order drawn, each to the vertices before it
+            added += len(_add_vertices(query, np.array(kept), UNIFORM_NEIGHBOURS, join_ends=False,
+                                       near_ends=True))
+            kept = []
+    if kept:
+        added += len(_add_vertices(query, np.array(kept), UNIFORM_NEIGHBOURS, join_ends=False,
+                                   near_ends=True))
     return added
 
 

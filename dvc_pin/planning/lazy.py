@@ -60,7 +60,7 @@ from dvc_pin.planning.search import GOAL, SubgraphArrays, interior_sees, seeing_
 if TYPE_CHECKING:
     from dvc_pin.planning.query import Query
 
-__all__ = ["LazyOptions", "check_edge", "lazy_search"]
+__all__ = ["LazyOptions", "check_edge", "check_visibility", "lazy_search"]
 
 START = -1
 BULK_AFTER = 8  # searches after which every edge of the subgraph gets the inner-point test
@@ -73,9 +73,9 @@ class LazyOptions:
 
     Attributes:
         max_time: wall-time budget of the query [s] (None: none). 10 s by default: on the
-            bin-picking cell the hardest queries solved take 3–7 s (ends in another IK
-            branch, joined by dynamic sampling); 2 s loses some of them
-            (``benchmarks/bench_planning.py`` gives the figures).
+            bin-picking cell the hardest queries solved take about 2 s (ends in another
+            IK branch, joined by dynamic sampling) and more on a loaded machine; 2 s
+            loses some of them (``benchmarks/bench_planning.py`` gives the figures).
         max_expansions: vertices settled over all the query's searches (None: none).
         dynamic: add seeing vertices when the seeing subgraph holds no path.
         dynamic_samples: vertices added per round of dynamic sampling.
@@ -89,6 +89,9 @@ class LazyOptions:
         steer: begin each round of dynamic sampling with steered chains between what the
             start and the goal reach (:func:`~dvc_pin.planning.dynamic.steer_between`).
         shortcut: straighten the path found (:mod:`~dvc_pin.planning.shortcut`).
+        batch_collision: certify the collision of a candidate path's unchecked edges
+            (those before its first edge refused visibility) in one ``check_many`` call
+            when the checker has one (:mod:`~dvc_pin.planning.batched`: the same verdicts).
         seed: seed of the query's random draws (dynamic sampling).
     """
 
@@ -101,6 +104,7 @@ class LazyOptions:
     dynamic_uniform: int = 100
     steer: bool = True
     shortcut: bool = False
+    batch_collision: bool = True
     seed: int = 0
 
     def __post_init__(self) -> None:
@@ -124,6 +128,18 @@ def check_edge(query: Query, u: int, v: int, key: tuple[object, ...]) -> bool:
     """
     from dvc_pin.planning.query import edge_key
 
+    ok = check_visibility(query, u, v, key)
+    if ok and not query._certified(u, v):
+        ok = query._certify_collision(u, v)
+    if not ok:
+        query.rejected.add(edge_key(u, v))
+    return ok
+
+
+def check_visibility(query: Query, u: int, v: int, key: tuple[object, ...]) -> bool:
+    """The visibility part of :func:`check_edge` (verdict recorded, nothing rejected)."""
+    from dvc_pin.planning.query import edge_key
+
     k = edge_key(u, v)
     cache = query.roadmap.visibility_cache
     base = k[0] >= 0 and k[1] < query.n_base
@@ -141,16 +157,12 @@ def check_edge(query: Query, u: int, v: int, key: tuple[object, ...]) -> bool:
         else:
             query.cache_hits += 1
         query.visibility[k] = result
-    ok = bool(query.visibility[k].visible)
-    if ok and not query._certified(u, v):
-        ok = query._certify_collision(u, v)
-    if not ok:
-        query.rejected.add(k)
-    return ok
+    return bool(query.visibility[k].visible)
 
 
 def lazy_search(query: Query, t0: float) -> PlanResult:
     """Run ``replan="lazy"`` on a query whose start and goal are already joined."""
+    from dvc_pin.planning.batched import certify_collisions
     from dvc_pin.planning.dynamic import grow
     from dvc_pin.planning.shortcut import shortcut
 
@@ -178,6 +190,7 @@ def lazy_search(query: Query, t0: float) -> PlanResult:
     rng = np.random.default_rng(opts.seed)
 
     arrays: SubgraphArrays | None = None
+    seeing_edges = _seeing_edges(query, mask)
     arrays_extra = 0
     swept = False
     passed = np.empty(0, dtype=np.int64)
@@ -194,7 +207,7 @@ def lazy_search(query: Query, t0: float) -> PlanResult:
         query._calls += 1
         if arrays is None or len(extra) != arrays_extra:  # dynamic sampling changed the graph
             arrays_extra = len(extra)
-            arrays = _subgraph(query, mask)
+            arrays = _subgraph(query, mask, seeing_edges)
             swept = False
         if not swept and query._calls > BULK_AFTER:  # many rejections: test every edge at once
             passed = _sweep(query, arrays, passed)
@@ -227,6 +240,13 @@ def lazy_search(query: Query, t0: float) -> PlanResult:
                 f"{sides[1]}, none shared)")))
         if _refuse_unseen(query, list(zip(path[:-1], path[1:], strict=True))):
             continue  # edges whose inner points lose the target: rejected, search again
+        if opts.batch_collision:  # the visible prefix's unchecked edges in one call
+            prefix = []
+            for u, v in zip(path[:-1], path[1:], strict=True):
+                if time.perf_counter() >= deadline or not check_visibility(query, u, v, key):
+                    break
+                prefix.append((u, v))
+            certify_collisions(query, prefix)
         for u, v in zip(path[:-1], path[1:], strict=True):
             if time.perf_counter() >= deadline or not check_edge(query, u, v, key):
                 break  # a rejected edge: search again; the deadline: reported at the top
@@ -314,13 +334,12 @@ def _connect(query: Query, seeing: np.ndarray) -> None:
                 query.rejected.add(edge_key(end, int(seeing[i])))
 
 
-def _subgraph(query: Query, mask: np.ndarray) -> SubgraphArrays:
-    """The seeing subgraph with the query's ends and added vertices, as arrays.
+def _seeing_edges(query: Query, mask: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The roadmap's edges between seeing vertices that pass the inner-point test, as ``(u, v, w)``.
 
-    The roadmap's edges between seeing vertices (one array selection) that pass the
-    inner-point test (:class:`~dvc_pin.planning.edge_poses.EdgePoses`: the others would be
-    refused by the checker), then the edges of the start, the goal and the vertices
-    dynamic sampling added (the overlay's).
+    One array selection, then :class:`~dvc_pin.planning.edge_poses.EdgePoses` on all of
+    them at once (kept poses, no FK): the others would be refused by the checker. The
+    roadmap's graph is only read while the query runs, so a query computes this once.
     """
     from dvc_pin.planning.graph import weighted_edges
 
@@ -330,17 +349,28 @@ def _subgraph(query: Query, mask: np.ndarray) -> SubgraphArrays:
     base = (u < n) & (v < n)
     base[base] = mask[u[base]] & mask[v[base]]
     t = time.perf_counter()
-    seeing = np.flatnonzero(base)  # the inner-point test on all of them at once (kept poses, no FK)
+    seeing = np.flatnonzero(base)
     sees = roadmap.edge_poses.sees(query.visibility_checker, roadmap.vertices, u, v, seeing, query.target)
     base[seeing[~sees]] = False
     query.timings["prefilter"] = query.timings.get("prefilter", 0.0) + time.perf_counter() - t
+    return u[base], v[base], w[base]
+
+
+def _subgraph(query: Query, mask: np.ndarray,
+              seeing_edges: tuple[np.ndarray, np.ndarray, np.ndarray]) -> SubgraphArrays:
+    """The seeing subgraph with the query's ends and added vertices, as arrays.
+
+    ``seeing_edges`` (:func:`_seeing_edges`), then the edges of the start, the goal and
+    the vertices dynamic sampling added (the overlay's).
+    """
     rows = [(a, b, data["weight"]) for a in (START, GOAL) for b, data in query._overlay.neighbours(a)]
     rows += [(a, b, data["weight"]) for a, nbrs in query._overlay.extra.items() for b, data in nbrs.items()]
     more = np.array(rows, dtype=float).reshape(-1, 3)
+    u, v, w = seeing_edges
     nodes = [START, GOAL, *np.flatnonzero(mask).tolist(), *query.extra_vertices]
-    return SubgraphArrays(nodes, np.concatenate([u[base], more[:, 0].astype(np.int64)]),
-                          np.concatenate([v[base], more[:, 1].astype(np.int64)]),
-                          np.concatenate([w[base], more[:, 2]]))
+    return SubgraphArrays(nodes, np.concatenate([u, more[:, 0].astype(np.int64)]),
+                          np.concatenate([v, more[:, 1].astype(np.int64)]),
+                          np.concatenate([w, more[:, 2]]))
 
 
 def _length(query: Query, nodes: list[int]) -> float:
