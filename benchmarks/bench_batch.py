@@ -42,6 +42,7 @@ from bench_collision_query import bin_edges, ur5_paths  # noqa: E402
 
 from dvc_pin import CollisionChecker  # noqa: E402
 from dvc_pin.planning import Roadmap  # noqa: E402
+from dvc_pin.collision.batch import check_batch  # noqa: E402
 from dvc_pin.planning.parallel import CHUNK  # noqa: E402
 
 
@@ -54,6 +55,13 @@ class OneByOne(CollisionChecker):
             r = self.check(a, b)
             out[i] = (r.collision_free, r.evaluations, r.distance_queries, r.clearance_lower_bound)
         return out
+
+
+class NoSkip(CollisionChecker):
+    """The checker with ``check_many`` asking coal at every midpoint (no cheap primitive bounds)."""
+
+    def check_many(self, q_a, q_b):
+        return check_batch(self, q_a, q_b, skip=False)
 
 
 def _chunks(check_many, qa, qb):
@@ -86,14 +94,21 @@ def _agree(a, b):
                 and np.allclose(a[free, 3], b[free, 3], rtol=0, atol=1e-9))
 
 
-def _same_build(a, b):
+def _agree_skipping(a, b):
+    """Same verdicts and Eq. (1) tests; certified clearance bounds at most ``b``'s."""
+    free = b[:, 0] == 1
+    return bool((a[:, 0] == b[:, 0]).all() and (a[free, 1] == b[free, 1]).all()
+                and (a[free, 3] <= b[free, 3] + 1e-12).all())
+
+
+def _same_build(a, b, counts=True):
     """Same edges with the same counts; the largest difference of their stored clearance bounds."""
     ea = {(u, v): d for u, v, d in a.graph.edges(data=True)}
     eb = {(u, v): d for u, v, d in b.graph.edges(data=True)}
     if ea.keys() != eb.keys():
         return False, np.inf
-    same = all((ea[e]["evaluations"], ea[e]["distance_queries"]) == (eb[e]["evaluations"],
-               eb[e]["distance_queries"]) for e in ea)
+    keys = ("evaluations", "distance_queries") if counts else ("evaluations",)
+    same = all([ea[e][k] for k in keys] == [eb[e][k] for k in keys] for e in ea)
     return same, max((abs(ea[e]["clearance_lower_bound"] - eb[e]["clearance_lower_bound"]) for e in ea),
                      default=0.0)
 
@@ -127,7 +142,8 @@ def main(argv=None):
     args = parser.parse_args(argv)
     scene, _, edges, n_full = bin_edges(1000, 100, args.edges, args.seed)
     qa, qb = np.array([e[0] for e in edges]), np.array([e[1] for e in edges])
-    checkers = {"one by one": OneByOne(scene.robot, scene), "batch": CollisionChecker(scene.robot, scene)}
+    checkers = {"one by one": OneByOne(scene.robot, scene), "no skip": NoSkip(scene.robot, scene),
+                "batch": CollisionChecker(scene.robot, scene)}
     best = {k: [np.inf, np.inf, np.inf] for k in checkers}  # cold, known, build [s]
     rows, builds = {}, {}
     profiler = cProfile.Profile() if args.profile else None
@@ -148,19 +164,26 @@ def main(argv=None):
     one, batch = best["one by one"], best["batch"]
     print(f"bin 1000/100: {n} of its {n_full} candidate edges, chunks of {CHUNK}, fastest of {args.rounds}")
     print(f"{'':<12}{'cold ms/edge':>14}{'known ms/edge':>15}{'build ' + args.build + ' edges s':>22}"
-          f"{'ms/edge':>9}  digest")
+          f"{'ms/edge':>9}{'queries/edge':>14}{'at midpoints':>14}  digest")
     n_build = builds["batch"].stats.edges_tried
+    n_ends = 2 * checkers["batch"].n_channels
     for name in checkers:
         c, kn, bs = best[name]
+        queries = rows[name][1][:, 2].mean()
         print(f"{name:<12}{1e3 * c / n:>14.3f}{1e3 * kn / n:>15.3f}{bs:>22.2f}{1e3 * bs / n_build:>9.3f}"
-              f"  {_digest(rows[name][1])}")
+              f"{queries:>14.1f}{queries - n_ends:>14.1f}  {_digest(rows[name][1])}")
+    no_skip = best["no skip"]
     print(f"ratio one by one / batch: cold {one[0] / batch[0]:.2f}, known {one[1] / batch[1]:.2f}, "
-          f"build {one[2] / batch[2]:.2f}")
-    same = all(_agree(rows["batch"][i], rows["one by one"][i]) for i in (0, 1))
-    print(f"verdicts equal, and counts and clearance bounds of the certified: {same}")
-    same, gap = _same_build(builds["batch"], builds["one by one"])
-    print(f"build {args.build}: {n_build} candidate edges, {builds['batch'].stats.edges_kept} kept; "
-          f"same edges and counts: {same}; stored clearance bounds differ by at most {gap:.1e} m")
+          f"build {one[2] / batch[2]:.2f}; no skip / batch: cold {no_skip[0] / batch[0]:.2f}, "
+          f"known {no_skip[1] / batch[1]:.2f}, build {no_skip[2] / batch[2]:.2f}")
+    same = all(_agree(rows["no skip"][i], rows["one by one"][i]) for i in (0, 1))
+    print(f"no skip: verdicts equal, and counts and clearance bounds of the certified: {same}")
+    same = all(_agree_skipping(rows["batch"][i], rows["one by one"][i]) for i in (0, 1))
+    print(f"batch: verdicts and Eq. (1) tests equal, clearance bounds at most the engine's: {same}")
+    for name in ("no skip", "batch"):
+        same, gap = _same_build(builds[name], builds["one by one"], counts=name == "no skip")
+        print(f"build {args.build} ({name}): {n_build} candidate edges, {builds[name].stats.edges_kept} kept; "
+              f"same edges and counts: {same}; stored clearance bounds differ by at most {gap:.1e} m")
     for name in checkers:
         per_core = n_full * best[name][1] / n
         print(f"eager 1000/100 extrapolated ({name}, ends known): {per_core:.1f} s on one worker, "

@@ -58,6 +58,7 @@ import numpy as np
 import pinocchio as pin
 
 from dvc_pin.collision.cache import EndpointEntry
+from dvc_pin.collision.primitive_bounds import primitive_bounds
 from dvc_pin.errors import BadParameterError
 
 if TYPE_CHECKING:
@@ -69,9 +70,10 @@ BATCH_BOUNDS = ("tight", "independent")
 """The bound choices :func:`check_batch` certifies level by level (others: one by one)."""
 
 _OPEN, _FAILED, _FALLBACK = 0, 1, 2
+_SURE = 1e-12  # [m] the Eq. (1) slack a skipped coal query's halves keep (ℓ's rounding: ~1e-16)
 
 
-def check_batch(checker: CollisionChecker, q_a: Any, q_b: Any) -> np.ndarray:
+def check_batch(checker: CollisionChecker, q_a: Any, q_b: Any, *, skip: bool = True) -> np.ndarray:
     """Certify the segments ``q_a[i] → q_b[i]`` with ``checker``, all at once (see the module).
 
     Args:
@@ -80,6 +82,8 @@ def check_batch(checker: CollisionChecker, q_a: Any, q_b: Any) -> np.ndarray:
             by ``checker.check``.
         q_a: ``(B, nq)`` the segments' starts, within the joint limits.
         q_b: ``(B, nq)`` their ends.
+        skip: use the cheap bounds of primitive pairs to skip coal queries at midpoints
+            (see the module); False asks coal for every open pair at every midpoint.
 
     Returns:
         ``(B, 4)`` rows: collision-free as 0/1, Eq. (1) tests, distance queries, and the
@@ -104,7 +108,7 @@ def check_batch(checker: CollisionChecker, q_a: Any, q_b: Any) -> np.ndarray:
     plain = getattr(checker.check, "__func__", None) is CollisionChecker.check
     if not plain or checker.bound not in BATCH_BOUNDS or checker.n_channels == 0 or not len(qa):
         return _one_by_one(checker, qa, qb, np.arange(len(qa)), np.empty((len(qa), 4)))
-    return _Batch(checker, qa, qb).run()
+    return _Batch(checker, qa, qb, skip).run()
 
 
 def _checked(robot, qs: Any, name: str) -> np.ndarray:
@@ -134,7 +138,7 @@ def _one_by_one(checker, qa: np.ndarray, qb: np.ndarray, which: np.ndarray, rows
 class _Batch:
     """One batch's state: the segments' constants, counters and the open items of a level."""
 
-    def __init__(self, checker: CollisionChecker, qa: np.ndarray, qb: np.ndarray):
+    def __init__(self, checker: CollisionChecker, qa: np.ndarray, qb: np.ndarray, skip: bool = True):
         self.checker = checker
         self.qa, self.qb = qa, qb
         self.dq = qb - qa
@@ -152,6 +156,7 @@ class _Batch:
         self.tight = checker.bound == "tight"
         self.try_tight = checker.try_tight
         self.max_evaluations = checker.max_evaluations
+        self.cheap = primitive_bounds(checker) if skip else None
         self.steps = steps = np.abs(self.dq)[:, bounds.idx_q]  # (B, n) |Δq_j|
         ell = steps @ travel.independent_1.T
         if travel.has_self:
@@ -272,6 +277,26 @@ class _Batch:
         tight *= w[ni]
         ell[ni] = np.minimum(ell[ni], tight)
 
+    def _slack(self, it_seg, it_ch, it_piece, it_da, it_db, pc_seg, pc_s0, pc_s1) -> np.ndarray:
+        """Each item's Eq. (1) slack ``d_a + d_b − 2 padding − ℓ`` (ℓ as the engine's)."""
+        w = (pc_s1 - pc_s0)[it_piece]
+        ell = self.root_ell[it_seg, it_ch] * w
+        two_t = 2.0 * self.padding
+        if self.tight:
+            room = it_da + it_db
+            if two_t:
+                room -= two_t
+            need = ell >= room
+            if self.try_tight:
+                need &= room > self.try_tight * ell
+            if need.any():
+                self._tighten(ell, need, it_piece, it_ch, w, pc_seg, pc_s0, pc_s1)
+        slack = it_da + it_db
+        if two_t:
+            slack -= two_t
+        slack -= ell
+        return slack
+
     # ------------------------------------------------------------------ run
     def run(self) -> np.ndarray:
         """The rows (see :func:`check_batch`)."""
@@ -284,23 +309,9 @@ class _Batch:
         it_da = self.end_d[self.end_a[it_seg], it_ch]
         it_db = self.end_d[self.end_b[it_seg], it_ch]
         pc_seg, pc_s0, pc_s1 = live, np.zeros(live.size), np.ones(live.size)
-        padding, two_t = self.padding, 2.0 * self.padding
+        padding = self.padding
         while it_seg.size:
-            w = (pc_s1 - pc_s0)[it_piece]
-            ell = self.root_ell[it_seg, it_ch] * w
-            if self.tight:
-                room = it_da + it_db
-                if padding:
-                    room -= two_t
-                need = ell >= room
-                if self.try_tight:
-                    need &= room > self.try_tight * ell
-                if need.any():
-                    self._tighten(ell, need, it_piece, it_ch, w, pc_seg, pc_s0, pc_s1)
-            slack = it_da + it_db
-            if two_t:
-                slack -= two_t
-            slack -= ell
+            slack = self._slack(it_seg, it_ch, it_piece, it_da, it_db, pc_seg, pc_s0, pc_s1)
             closed = slack > 0.0
             self.evaluations += np.bincount(it_seg, minlength=self.B)
             np.minimum.at(self.lower, it_seg[closed], 0.5 * slack[closed] + padding)
@@ -328,7 +339,8 @@ class _Batch:
             counts = np.diff(np.append(starts, kp.size))
             seg = pc_seg[pieces]
             chans = it_ch[keep]
-            d_mid = self._samples(seg, s_mid[pieces], chans, starts, counts)
+            halves = (it_da[keep], it_db[keep], pc_s0[pieces], s_mid[pieces], pc_s1[pieces])
+            d_mid = self._samples(seg, chans, starts, counts, halves)
             # children: the open items of segments still open, on both halves
             rank = np.cumsum(first) - 1
             alive = state[it_seg[keep]] == _OPEN
@@ -345,28 +357,54 @@ class _Batch:
             pc_s1 = np.concatenate([s_mid[pieces], pc_s1[pieces]])
         return self._rows()
 
-    def _samples(self, seg, s_mid, chans, starts, counts) -> np.ndarray:
-        """The open pairs' distances at each piece's midpoint; a failing one fails its segment.
+    def _samples(self, seg, chans, starts, counts, halves) -> np.ndarray:
+        """The open pairs' clearances at each piece's midpoint; a failing one fails its segment.
 
-        One ``at_many`` call for the level where the checker's distances have one
-        (:class:`~dvc_pin.collision.distances.PairDistances`), else ``at`` per midpoint.
+        With the cheap bounds (:mod:`dvc_pin.collision.primitive_bounds`), an item whose
+        bound ``b`` exceeds ``padding + tolerance`` and makes both halves pass Eq. (1) (by
+        ``_SURE``, as the next level will test them, ``d_m = b``) gets ``b``; the others
+        ask coal: one ``at_many`` call for the level where the checker's distances have
+        one (:class:`~dvc_pin.collision.distances.PairDistances`), else ``at`` per midpoint.
         """
+        d_a, d_b, s0, s_mid, s1 = halves
         Q = self.qa[seg] + s_mid[:, None] * self.dq[seg]
-        model, data, gm, gd = self.model, self.data, self.geometry_model, self.geometry_data
-        ends = (starts + counts).tolist()
-        lists = chans.tolist()
-        per_piece = [lists[a:b] for a, b in zip(starts.tolist(), ends, strict=True)]
-        at_many = getattr(self.checker.pair_distances, "at_many", None)
-        if at_many is not None:
-            out = at_many(model, data, gm, gd, Q, per_piece)
-        else:
-            at = self.at
-            out = np.concatenate([at(model, data, gm, gd, q, np.array(c, dtype=np.intp))
-                                  for q, c in zip(Q, per_piece, strict=True)])
-        np.add.at(self.queries, seg, counts)
+        piece = np.repeat(np.arange(seg.size), counts)
+        out = np.full(chans.size, np.nan)
+        ask = np.ones(chans.size, dtype=bool)
+        if self.cheap is not None:
+            cheap = self.cheap.at(Q, piece, chans)
+            cand = np.flatnonzero(cheap > self.fail_level)
+            if cand.size:
+                K, p, c, b = seg.size, piece[cand], chans[cand], cheap[cand]
+                pc_seg = np.concatenate([seg, seg])
+                slack = self._slack(np.concatenate([seg[p], seg[p]]), np.concatenate([c, c]),
+                                    np.concatenate([p, p + K]), np.concatenate([d_a[cand], b]),
+                                    np.concatenate([b, d_b[cand]]), pc_seg,
+                                    np.concatenate([s0, s_mid]), np.concatenate([s_mid, s1]))
+                sure = np.minimum(slack[:cand.size], slack[cand.size:]) > _SURE
+                out[cand[sure]] = b[sure]
+                ask[cand[sure]] = False
+        asked = np.flatnonzero(ask)
+        if asked.size:
+            n_asked = np.bincount(piece[asked], minlength=seg.size)
+            with_asked = np.flatnonzero(n_asked)
+            bounds = np.cumsum(n_asked)
+            lists = chans[asked].tolist()
+            per_piece = [lists[bounds[j] - n_asked[j]:bounds[j]] for j in with_asked.tolist()]
+            out[asked] = self._coal(Q[with_asked], per_piece)
+            np.add.at(self.queries, seg, n_asked)
         failed = seg[np.minimum.reduceat(out, starts) <= self.fail_level]
         self.state[failed] = _FAILED
         return out
+
+    def _coal(self, Q, per_piece) -> np.ndarray:
+        """The checker's clearances of ``per_piece[k]`` at ``Q[k]``, concatenated."""
+        model, data, gm, gd = self.model, self.data, self.geometry_model, self.geometry_data
+        at_many = getattr(self.checker.pair_distances, "at_many", None)
+        if at_many is not None:
+            return at_many(model, data, gm, gd, Q, per_piece)
+        return np.concatenate([self.at(model, data, gm, gd, q, np.array(c, dtype=np.intp))
+                               for q, c in zip(Q, per_piece, strict=True)])
 
     def _rows(self) -> np.ndarray:
         """The rows; the capped segments checked again one by one."""
