@@ -41,8 +41,8 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from bench_collision_query import bin_edges, ur5_paths  # noqa: E402
 
 from dvc_pin import CollisionChecker  # noqa: E402
-from dvc_pin.planning import Roadmap  # noqa: E402
 from dvc_pin.collision.batch import check_batch  # noqa: E402
+from dvc_pin.planning import Roadmap  # noqa: E402
 from dvc_pin.planning.parallel import CHUNK  # noqa: E402
 
 
@@ -182,7 +182,8 @@ def main(argv=None):
     print(f"batch: verdicts and Eq. (1) tests equal, clearance bounds at most the engine's: {same}")
     for name in ("no skip", "batch"):
         same, gap = _same_build(builds[name], builds["one by one"], counts=name == "no skip")
-        print(f"build {args.build} ({name}): {n_build} candidate edges, {builds[name].stats.edges_kept} kept; "
+        kept = builds[name].stats.edges_kept
+        print(f"build {args.build} ({name}): {n_build} candidate edges, {kept} kept; "
               f"same edges and counts: {same}; stored clearance bounds differ by at most {gap:.1e} m")
     for name in checkers:
         per_core = n_full * best[name][1] / n

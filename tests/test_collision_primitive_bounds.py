@@ -110,9 +110,10 @@ def test_the_cheap_bound_never_exceeds_the_checkers_clearance(first, second):
 def test_pairs_with_other_shapes_get_no_bound():
     rng = np.random.default_rng(3)
     model, gm, distances, _ = _cell("box", "sphere", rng)
-    hull = coal.Convex.convexHull(rng.normal(size=(20, 3)), False, None)
+    hull = coal.Convex.convexHull(list(rng.normal(size=(20, 3))), False, "")
     gm.addGeometryObject(pin.GeometryObject("hull", 0, 0, pin.SE3.Identity(), hull))
-    gm.addGeometryObject(pin.GeometryObject("ellipsoid", 0, 0, pin.SE3.Identity(), coal.Ellipsoid(0.1, 0.2, 0.3)))
+    ellipsoid = coal.Ellipsoid(0.1, 0.2, 0.3)
+    gm.addGeometryObject(pin.GeometryObject("ellipsoid", 0, 0, pin.SE3.Identity(), ellipsoid))
     pairs = ((0, 1), (1, 2), (3, 1), (2, 3))
     distances = PairDistances([g.geometry for g in gm.geometryObjects], pairs)
     bounds = PrimitiveBounds(model, gm, pairs, distances)

@@ -277,25 +277,31 @@ class _Batch:
         tight *= w[ni]
         ell[ni] = np.minimum(ell[ni], tight)
 
-    def _slack(self, it_seg, it_ch, it_piece, it_da, it_db, pc_seg, pc_s0, pc_s1) -> np.ndarray:
-        """Each item's Eq. (1) slack ``d_a + d_b − 2 padding − ℓ`` (ℓ as the engine's)."""
+    def _slack(self, d_a, d_b, ell, tight) -> np.ndarray:
+        """Eq. (1)'s slack ``d_a + d_b − 2 padding − ℓ``, ℓ as the engine's.
+
+        ``ell`` is the config-independent ℓ; ``tight`` (``bound="tight"``) the smaller of
+        it and the tight segment bound, used where the engine computes that bound.
+        """
+        room = d_a + d_b
+        if self.padding:
+            room -= 2.0 * self.padding
+        if tight is None:
+            return room - ell
+        need = ell >= room
+        if self.try_tight:
+            need &= room > self.try_tight * ell
+        return room - np.where(need, tight, ell)
+
+    def _ell(self, it_seg, it_ch, it_piece, pc_seg, pc_s0, pc_s1):
+        """The items' config-independent ℓ, and (tight bound) the smaller of it and the tight one."""
         w = (pc_s1 - pc_s0)[it_piece]
         ell = self.root_ell[it_seg, it_ch] * w
-        two_t = 2.0 * self.padding
-        if self.tight:
-            room = it_da + it_db
-            if two_t:
-                room -= two_t
-            need = ell >= room
-            if self.try_tight:
-                need &= room > self.try_tight * ell
-            if need.any():
-                self._tighten(ell, need, it_piece, it_ch, w, pc_seg, pc_s0, pc_s1)
-        slack = it_da + it_db
-        if two_t:
-            slack -= two_t
-        slack -= ell
-        return slack
+        if not self.tight:
+            return ell, None
+        tight = ell.copy()
+        self._tighten(tight, np.ones(ell.size, dtype=bool), it_piece, it_ch, w, pc_seg, pc_s0, pc_s1)
+        return ell, tight
 
     # ------------------------------------------------------------------ run
     def run(self) -> np.ndarray:
@@ -309,12 +315,14 @@ class _Batch:
         it_da = self.end_d[self.end_a[it_seg], it_ch]
         it_db = self.end_d[self.end_b[it_seg], it_ch]
         pc_seg, pc_s0, pc_s1 = live, np.zeros(live.size), np.ones(live.size)
-        padding = self.padding
+        it_ell, it_tight = np.empty(0), None
+        if live.size:
+            it_ell, it_tight = self._ell(it_seg, it_ch, it_piece, pc_seg, pc_s0, pc_s1)
         while it_seg.size:
-            slack = self._slack(it_seg, it_ch, it_piece, it_da, it_db, pc_seg, pc_s0, pc_s1)
+            slack = self._slack(it_da, it_db, it_ell, it_tight)
             closed = slack > 0.0
             self.evaluations += np.bincount(it_seg, minlength=self.B)
-            np.minimum.at(self.lower, it_seg[closed], 0.5 * slack[closed] + padding)
+            np.minimum.at(self.lower, it_seg[closed], 0.5 * slack[closed] + self.padding)
             keep = ~closed
             if not keep.any():
                 break
@@ -337,53 +345,51 @@ class _Batch:
             starts = np.flatnonzero(first)
             pieces = kp[starts]
             counts = np.diff(np.append(starts, kp.size))
-            seg = pc_seg[pieces]
-            chans = it_ch[keep]
-            halves = (it_da[keep], it_db[keep], pc_s0[pieces], s_mid[pieces], pc_s1[pieces])
-            d_mid = self._samples(seg, chans, starts, counts, halves)
-            # children: the open items of segments still open, on both halves
+            seg, K = pc_seg[pieces], pieces.size
             rank = np.cumsum(first) - 1
-            alive = state[it_seg[keep]] == _OPEN
-            K = pieces.size
-            k_seg, k_ch = it_seg[keep][alive], chans[alive]
-            k_rank, k_mid = rank[alive], d_mid[alive]
-            it_seg = np.concatenate([k_seg, k_seg])
-            it_ch = np.concatenate([k_ch, k_ch])
-            it_piece = np.concatenate([k_rank, k_rank + K])
-            it_da = np.concatenate([it_da[keep][alive], k_mid])
-            it_db = np.concatenate([k_mid, it_db[keep][alive]])
+            # the halves of the open items: their ℓ now (they do not depend on d_m)
+            k_seg, k_ch = it_seg[keep], it_ch[keep]
             pc_seg = np.concatenate([seg, seg])
             pc_s0 = np.concatenate([pc_s0[pieces], s_mid[pieces]])
             pc_s1 = np.concatenate([s_mid[pieces], pc_s1[pieces]])
+            ell, tight = self._ell(np.concatenate([k_seg, k_seg]), np.concatenate([k_ch, k_ch]),
+                                   np.concatenate([rank, rank + K]), pc_seg, pc_s0, pc_s1)
+            n = k_seg.size
+            d_a, d_b = it_da[keep], it_db[keep]
+            d_mid = self._samples(seg, k_ch, starts, counts, s_mid[pieces], d_a, d_b, ell, tight)
+            # children: the open items of segments still open, on both halves
+            alive = np.flatnonzero(state[k_seg] == _OPEN)
+            both = np.concatenate([alive, alive + n])
+            it_seg, it_ch = np.tile(k_seg[alive], 2), np.tile(k_ch[alive], 2)
+            it_piece = np.concatenate([rank[alive], rank[alive] + K])
+            it_da = np.concatenate([d_a[alive], d_mid[alive]])
+            it_db = np.concatenate([d_mid[alive], d_b[alive]])
+            it_ell, it_tight = ell[both], None if tight is None else tight[both]
         return self._rows()
 
-    def _samples(self, seg, chans, starts, counts, halves) -> np.ndarray:
+    def _samples(self, seg, chans, starts, counts, s_mid, d_a, d_b, ell, tight) -> np.ndarray:
         """The open pairs' clearances at each piece's midpoint; a failing one fails its segment.
 
         With the cheap bounds (:mod:`dvc_pin.collision.primitive_bounds`), an item whose
-        bound ``b`` exceeds ``padding + tolerance`` and makes both halves pass Eq. (1) (by
-        ``_SURE``, as the next level will test them, ``d_m = b``) gets ``b``; the others
-        ask coal: one ``at_many`` call for the level where the checker's distances have
-        one (:class:`~dvc_pin.collision.distances.PairDistances`), else ``at`` per midpoint.
+        bound ``b`` exceeds ``padding + tolerance`` and makes both halves pass Eq. (1) by
+        ``_SURE`` as the next level will test them (``d_m = b``; ``ell``, ``tight``: the
+        halves', left ones first) gets ``b``; the others ask coal: one ``at_many`` call
+        for the level where the checker's distances have one, else ``at`` per midpoint.
         """
-        d_a, d_b, s0, s_mid, s1 = halves
         Q = self.qa[seg] + s_mid[:, None] * self.dq[seg]
         piece = np.repeat(np.arange(seg.size), counts)
         out = np.full(chans.size, np.nan)
         ask = np.ones(chans.size, dtype=bool)
         if self.cheap is not None:
-            cheap = self.cheap.at(Q, piece, chans)
-            cand = np.flatnonzero(cheap > self.fail_level)
-            if cand.size:
-                K, p, c, b = seg.size, piece[cand], chans[cand], cheap[cand]
-                pc_seg = np.concatenate([seg, seg])
-                slack = self._slack(np.concatenate([seg[p], seg[p]]), np.concatenate([c, c]),
-                                    np.concatenate([p, p + K]), np.concatenate([d_a[cand], b]),
-                                    np.concatenate([b, d_b[cand]]), pc_seg,
-                                    np.concatenate([s0, s_mid]), np.concatenate([s_mid, s1]))
-                sure = np.minimum(slack[:cand.size], slack[cand.size:]) > _SURE
-                out[cand[sure]] = b[sure]
-                ask[cand[sure]] = False
+            n = chans.size
+            low = ell if tight is None else tight  # ℓ is at least this
+            wanted = np.maximum(low[:n] - d_a, low[n:] - d_b) + 2.0 * self.padding + _SURE
+            b = self.cheap.at(Q, piece, chans, np.maximum(wanted, self.fail_level))
+            left = self._slack(d_a, b, ell[:n], None if tight is None else tight[:n])
+            right = self._slack(b, d_b, ell[n:], None if tight is None else tight[n:])
+            sure = (b > self.fail_level) & (np.minimum(left, right) > _SURE)
+            out[sure] = b[sure]
+            ask[sure] = False
         asked = np.flatnonzero(ask)
         if asked.size:
             n_asked = np.bincount(piece[asked], minlength=seg.size)

@@ -154,17 +154,24 @@ class PrimitiveBounds:
         tg = ti + Ri[:, :, 0] * L_t[0] + Ri[:, :, 1] * L_t[1] + Ri[:, :, 2] * L_t[2]
         return np.ascontiguousarray(Rg.transpose(1, 2, 0, 3)), np.ascontiguousarray(tg.transpose(1, 0, 2))
 
-    def at(self, qs: np.ndarray, sample: np.ndarray, channels: np.ndarray) -> np.ndarray:
+    def at(self, qs: np.ndarray, sample: np.ndarray, channels: np.ndarray,
+           wanted: np.ndarray | None = None) -> np.ndarray:
         """Clearance lower bounds [m] of pairs ``channels`` at configurations ``qs[sample]``.
 
         Each at most the checker's clearance of that pair there (see the module); ``−inf``
-        for a pair without a cheap bound.
+        for a pair without a cheap bound, and, with ``wanted``, for the two solids whose
+        centres are at most ``wanted`` apart (every axis gives at most ``|c_B − c_A|``).
         """
         out = np.full(len(channels), -np.inf)
         use = self.usable[channels]
         if not use.any():
             return out
         R, t = self.placements(qs)
+        if wanted is not None:
+            c = channels
+            delta = t[:, sample, self.second[c]] - t[:, sample, self.first[c]]
+            use &= self.half[c] | (_dot(delta, delta) > np.maximum(wanted, 0.0) ** 2)
+        use = np.flatnonzero(use)
         k, c = sample[use], channels[use]
         a, b, half = self.first[c], self.second[c], self.half[c]
         raw = np.empty(c.size)
