@@ -21,7 +21,12 @@ and with ``--profile`` cProfile's top functions of the batch with the ends known
 meshes and on the hulls (ends not known), one by one and at once:
 
     python benchmarks/bench_batch.py [--edges 2000] [--build 300/30] [--rounds 3] [--profile]
-        [--ur5 128]
+        [--ur5 128] [--chunk 64]
+
+"no skip" is the batch asking coal at every midpoint (``check_batch(..., skip=False)``);
+"batch" skips the queries the cheap primitive bounds make unneeded
+(:mod:`dvc_pin.collision.primitive_bounds`): queries per edge (all, and at midpoints:
+the ends' ``2 P`` are counted whether remembered or not) show how many.
 """
 
 from __future__ import annotations
@@ -64,20 +69,20 @@ class NoSkip(CollisionChecker):
         return check_batch(self, q_a, q_b, skip=False)
 
 
-def _chunks(check_many, qa, qb):
-    return np.concatenate([check_many(qa[s:s + CHUNK], qb[s:s + CHUNK]) for s in range(0, len(qa), CHUNK)])
+def _chunks(check_many, qa, qb, size=CHUNK):
+    return np.concatenate([check_many(qa[s:s + size], qb[s:s + size]) for s in range(0, len(qa), size)])
 
 
-def _timed(checker, qa, qb, profiler=None):
+def _timed(checker, qa, qb, profiler=None, size=CHUNK):
     """Rows and seconds, cold ends then known ends."""
     checker.endpoint_cache.clear()
     t = time.perf_counter()
-    cold = _chunks(checker.check_many, qa, qb)
+    cold = _chunks(checker.check_many, qa, qb, size)
     t_cold = time.perf_counter() - t
     if profiler is not None:
         profiler.enable()
     t = time.perf_counter()
-    known = _chunks(checker.check_many, qa, qb)
+    known = _chunks(checker.check_many, qa, qb, size)
     t_known = time.perf_counter() - t
     if profiler is not None:
         profiler.disable()
@@ -95,10 +100,12 @@ def _agree(a, b):
 
 
 def _agree_skipping(a, b):
-    """Same verdicts and Eq. (1) tests; certified clearance bounds at most ``b``'s."""
+    """Same verdicts and Eq. (1) tests; no more queries; how the certified clearance bounds differ."""
     free = b[:, 0] == 1
-    return bool((a[:, 0] == b[:, 0]).all() and (a[free, 1] == b[free, 1]).all()
-                and (a[free, 3] <= b[free, 3] + 1e-12).all())
+    same = bool((a[:, 0] == b[:, 0]).all() and (a[free, 1] == b[free, 1]).all()
+                and (a[free, 2] <= b[free, 2]).all())
+    diff = a[free, 3] - b[free, 3]
+    return same, float(np.mean(diff < -1e-12)), float(np.mean(diff > 1e-12)), float(np.abs(diff).max())
 
 
 def _same_build(a, b, counts=True):
@@ -139,6 +146,7 @@ def main(argv=None):
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--profile", action="store_true")
     parser.add_argument("--ur5", type=int, default=0, help="also N random UR5 paths")
+    parser.add_argument("--chunk", type=int, default=CHUNK, help="edges per check_many (not in the build)")
     args = parser.parse_args(argv)
     scene, _, edges, n_full = bin_edges(1000, 100, args.edges, args.seed)
     qa, qb = np.array([e[0] for e in edges]), np.array([e[1] for e in edges])
@@ -151,7 +159,7 @@ def main(argv=None):
     for r in range(args.rounds):
         for name, checker in checkers.items():
             cold, known, t_cold, t_known = _timed(checker, qa, qb, profiler if name == "batch" and r == 0
-                                                  else None)
+                                                  else None, args.chunk)
             rows[name] = (cold, known)
             fresh = type(checker)(scene.robot, scene)
             roadmap = Roadmap.build(scene.robot, scene, fresh, n_vertices=v, k_neighbours=k, seed=args.seed,
@@ -162,7 +170,8 @@ def main(argv=None):
             b[2] = min(b[2], roadmap.stats.time_edges_s)
     n = len(qa)
     one, batch = best["one by one"], best["batch"]
-    print(f"bin 1000/100: {n} of its {n_full} candidate edges, chunks of {CHUNK}, fastest of {args.rounds}")
+    print(f"bin 1000/100: {n} of its {n_full} candidate edges, chunks of {args.chunk}, "
+          f"fastest of {args.rounds}")
     print(f"{'':<12}{'cold ms/edge':>14}{'known ms/edge':>15}{'build ' + args.build + ' edges s':>22}"
           f"{'ms/edge':>9}{'queries/edge':>14}{'at midpoints':>14}  digest")
     n_build = builds["batch"].stats.edges_tried
@@ -178,8 +187,10 @@ def main(argv=None):
           f"known {no_skip[1] / batch[1]:.2f}, build {no_skip[2] / batch[2]:.2f}")
     same = all(_agree(rows["no skip"][i], rows["one by one"][i]) for i in (0, 1))
     print(f"no skip: verdicts equal, and counts and clearance bounds of the certified: {same}")
-    same = all(_agree_skipping(rows["batch"][i], rows["one by one"][i]) for i in (0, 1))
-    print(f"batch: verdicts and Eq. (1) tests equal, clearance bounds at most the engine's: {same}")
+    same, lower, higher, gap = _agree_skipping(rows["batch"][1], rows["one by one"][1])
+    print(f"batch: verdicts and Eq. (1) tests equal, no more queries: {same}; certified clearance bounds "
+          f"lower than the engine's on {100 * lower:.1f}% of the certified, higher on {100 * higher:.1f}% "
+          f"(the tight ℓ), by at most {gap:.1e} m")
     for name in ("no skip", "batch"):
         same, gap = _same_build(builds[name], builds["one by one"], counts=name == "no skip")
         kept = builds[name].stats.edges_kept

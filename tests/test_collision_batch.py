@@ -1,10 +1,12 @@
 """Many segments certified at once (dvc_pin/collision/batch.py) against the per-segment check.
 
 For every segment the per-segment check certifies, the batch must report the same
-verdict, Eq. (1) tests, distance queries and clearance lower bound; for every other,
-"not certified". Certified segments also pass a dense re-check on the checker's own
-geometry; capped segments get the per-segment answer exactly; threads and
-``check_segments`` give the same rows.
+verdict and Eq. (1) tests, and without skipping (``skip=False``) the same distance
+queries and clearance lower bound; for every other, "not certified". Skipping coal
+where the cheap primitive bounds suffice asks fewer queries, and its clearance bounds
+pass a dense re-check on the checker's own geometry (as every certified segment must);
+capped segments get the per-segment answer exactly; threads and ``check_segments``
+give the same rows.
 """
 
 from __future__ import annotations
@@ -16,6 +18,9 @@ from _geometry import configurations_in_volume
 from _threads import race
 
 from dvc_pin import CollisionChecker, load_scene
+from dvc_pin._resources import example_robot_data_share
+from dvc_pin.collision.batch import check_batch
+from dvc_pin.collision.primitive_bounds import primitive_bounds
 from dvc_pin.errors import BadParameterError, ConfigurationError
 from dvc_pin.planning.parallel import check_segments
 
@@ -52,6 +57,35 @@ def _ur5_segments(n, seed, geometry):
     return scene, checker, np.array(qa), np.array(qb)
 
 
+def _panda_segments(n, seed, folder):
+    """The Panda with its primitive collision model (cylinders, spheres) among primitive obstacles."""
+    robots = example_robot_data_share() / "example-robot-data" / "robots"
+    urdf = robots / "panda_description" / "urdf" / "panda_collision.urdf"
+    path = folder / "panda_primitives.yaml"
+    path.write_text(f"""name: panda_primitives
+robot: {urdf}
+base: {{xyz: [0, 0, 0], rpy: [0, 0, 0]}}
+obstacles:
+  - {{name: floor, halfspace: {{normal: [0, 0, 1], offset: -0.15}}}}
+  - {{name: crate, box: {{size: [0.3, 0.4, 0.3]}}, xyz: [0.55, 0.1, 0.15], rpy: [0, 0, 0.4]}}
+  - {{name: pole, cylinder: {{radius: 0.05, length: 1.2}}, xyz: [-0.2, 0.5, 0.6]}}
+  - {{name: rail, capsule: {{radius: 0.04, length: 0.8}}, xyz: [0.1, -0.5, 0.6], rpy: [1.5708, 0, 0.3]}}
+  - {{name: ball, sphere: {{radius: 0.12}}, xyz: [0.3, 0.3, 0.9]}}
+""")
+    scene = load_scene(path)
+    robot = scene.robot
+    checker = CollisionChecker(robot, scene, self_collision=False)  # no SRDF for this model
+    rng = np.random.default_rng(seed)
+    qa, qb = [], []
+    while len(qa) < n:
+        a = robot.random_configuration(rng)
+        b = np.clip(a + rng.normal(0, 0.5, robot.nq), robot.lower, robot.upper)
+        if checker.is_valid(a) and checker.is_valid(b):
+            qa.append(a)
+            qb.append(b)
+    return scene, checker, np.array(qa), np.array(qb)
+
+
 def _dense_free(checker, q_a, q_b, n=2001):
     """No pair collides at ``n`` evenly spaced configurations (coal's exact test, own geometry)."""
     model, data, gm, gd = checker.model, checker.data, checker.geometry_model, checker.geometry_data
@@ -69,7 +103,7 @@ def _dense_min_distance(checker, q_a, q_b, n=2001):
     return lowest
 
 
-def _assert_agree(batch, one):
+def _assert_same(batch, one):
     """Same verdicts; for the certified, same counts and the same clearance bound."""
     np.testing.assert_array_equal(batch[:, 0], one[:, 0])
     free = one[:, 0] == 1
@@ -79,19 +113,37 @@ def _assert_agree(batch, one):
     return free
 
 
+def _assert_agree(batch, one):
+    """Same verdicts; for the certified, the same Eq. (1) tests and no more distance queries."""
+    np.testing.assert_array_equal(batch[:, 0], one[:, 0])
+    free = one[:, 0] == 1
+    np.testing.assert_array_equal(batch[free, 1], one[free, 1])
+    assert (batch[free, 2] <= one[free, 2]).all()
+    assert (batch[free, 3] > 0.0).all() and np.isnan(batch[~free, 3]).all()
+    return free
+
+
 @pytest.mark.parametrize(
     ("cell", "n", "n_dense"),
-    [("bin", 200, 6), ("ur5 mesh", 80, 3), ("ur5 hull", 120, 5)],
+    [("bin", 200, 6), ("panda", 100, 5), ("ur5 mesh", 80, 3), ("ur5 hull", 120, 5)],
 )
-def test_the_batch_gives_the_per_segment_answers(cell, n, n_dense):
+def test_the_batch_gives_the_per_segment_answers(cell, n, n_dense, tmp_path):
     if cell == "bin":
         _, checker, qa, qb = _bin_segments(n, 31)
+    elif cell == "panda":
+        _, checker, qa, qb = _panda_segments(n, 36, tmp_path)
     else:
         _, checker, qa, qb = _ur5_segments(n, 32, cell.split()[1])
     batch = checker.check_many(qa, qb)  # ends not yet known
     one = _rows_one_by_one(checker, qa, qb)
     free = _assert_agree(batch, one)
+    _assert_same(check_batch(checker, qa, qb, skip=False), one)
     assert 0 < free.sum() < n, free.sum()  # both kinds of verdict occur
+    if cell in ("bin", "panda"):  # primitives: the cheap bounds skip many queries at midpoints
+        midpoints = one[free, 2] - 2 * checker.n_channels
+        assert (one[free, 2] - batch[free, 2]).sum() > 0.3 * midpoints.sum()
+    if primitive_bounds(checker) is None:  # meshes (the cascade): the same queries and bounds
+        _assert_same(batch, one)
     np.testing.assert_array_equal(checker.check_many(qa, qb), batch)  # ends known: same rows
     for i in np.flatnonzero(free)[:n_dense]:
         if cell == "ur5 mesh":  # exact mesh distances cost ~0.3 ms a pair: coal's exact collision test
@@ -237,6 +289,6 @@ def test_a_roadmap_build_keeps_the_edges_it_kept_one_by_one():
     batch, one = edges[CollisionChecker], edges[OneByOne]
     assert batch.keys() == one.keys() and len(one) > 20
     for e, d in one.items():
-        counts = ("evaluations", "distance_queries")
-        assert [batch[e][k] for k in counts] == [d[k] for k in counts]
-        assert abs(batch[e]["clearance_lower_bound"] - d["clearance_lower_bound"]) <= 1e-9
+        assert batch[e]["evaluations"] == d["evaluations"]
+        assert batch[e]["distance_queries"] <= d["distance_queries"]
+        assert batch[e]["clearance_lower_bound"] > 0.0

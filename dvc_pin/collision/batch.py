@@ -8,22 +8,21 @@ depth gets its ℓ, its Eq. (1) slack and its verdict in a few array operations 
 items, and only the work that belongs to one sample stays per sample: one midpoint per
 (segment, piece) with open pairs, its kinematics and placements, and a distance lower
 bound for each of its open pairs (``checker.pair_distances.at`` or its ``at_many``, the
-per-segment check's own, so the same lower bounds: :mod:`dvc_pin.collision.distances`,
-:mod:`dvc_pin.collision.mesh_bounds`).
+per-segment check's own: :mod:`dvc_pin.collision.distances`, :mod:`~.mesh_bounds`).
 
 **The same numbers.** On a piece ``[s_a, s_b]`` of share ``w = s_b − s_a`` of segment
 ``i``, an item's ℓ is ``w`` times the segment's config-independent ℓ (``min(C_1 |Δq|,
 C_2 |Δq|)``, :mod:`dvc_pin.collision.pair_travel`); with ``bound="tight"``, for the
 items where that fails Eq. (1) (and, with ``try_tight``, nearly passes), the smaller
-of it and the segment bound of
-:meth:`TightProvider._tight_on_piece <dvc_pin.collision.bounds.TightProvider>`: the
-envelope ``E(s) = min(A + T s, B − T s)`` of the radii ``D`` computed at the segment's
-two ends (one batched :meth:`~dvc_pin.travel.body.MotionBounds.radii_of` for the ends
-still without radii), the tent integral with slopes ``w T``, capped by ``r_j``, summed
-with weights ``w |Δq_j|`` over each direction's joints (one geometry's ``n`` radii, for
-every direction of every piece in need at once). The elementwise operations are the provider's, in its
-order; only the sums over the joints may be ordered differently (the provider's is a
-BLAS product), so ℓ is the provider's to rounding (~1e-16 relative).
+of it and the segment bound of :meth:`TightProvider._tight_on_piece
+<dvc_pin.collision.bounds.TightProvider>`: the envelope ``E(s) = min(A + T s, B − T
+s)`` of the radii ``D`` at the segment's two ends (one batched :meth:`~dvc_pin.travel.
+body.MotionBounds.radii_of` for the ends still without radii), the tent integral with
+slopes ``w T``, capped by ``r_j``, summed with weights ``w |Δq_j|`` over each
+direction's joints. Neither depends on the clearances, so both are computed for the two
+halves of every open item before its midpoint is sampled. The elementwise operations
+are the provider's, in its order; only the sums over the joints may be ordered
+differently (a BLAS product there), so ℓ is the provider's to rounding (~1e-16).
 
 **Soundness.** A segment is answered certified only when no item of it is left open:
 each piece's two halves partition it, an item is a pair still open on its piece, and a
@@ -37,17 +36,20 @@ over the closed items of ``(d_a + d_b − ℓ) / 2`` (derived in the engine's mo
 **The same verdicts and counts.** Which pieces the bisection makes depends only on the
 tests of the pieces above, and a test only on its piece's ``d_a``, ``d_b`` and ℓ: for a
 segment the engine certifies, the engine (depth first) and the batch (breadth first)
-make the same tree, hence the same Eq. (1) tests, the same distance queries (all pairs
-at both ends, remembered in the endpoint cache or not, as ``CollisionResult.
-distance_queries`` counts them, plus each midpoint's open pairs) and the same clearance
-lower bound. A segment with a failing sample is not certified by either; the counts
-then differ (the engine stops at the first failing sample in depth-first order, the
-batch after the first level that holds one). The cap: a segment is handed to
-``checker.check`` (so its answer is exactly the engine's) when its Eq. (1) tests reach
-``max_evaluations`` while pieces are still open or by its end, or when a midpoint is not
-strictly inside its piece (float resolution). When the batch certifies with ``E <
-max_evaluations`` tests, the engine's running count never reached the cap: it is at
-most ``E`` at every split.
+make the same tree, hence the same Eq. (1) tests, and without skipping the same
+distance queries (all pairs at both ends, remembered or not, as ``CollisionResult.
+distance_queries`` counts them, plus each midpoint's open pairs) and clearance bound.
+A segment with a failing sample is not certified by either; the counts then differ
+(the engine stops at its first failing sample, the batch after the level holding one).
+The cap: a segment is handed to ``checker.check`` (so its answer is exactly the
+engine's) when its Eq. (1) tests reach ``max_evaluations`` while pieces are still open
+or by its end, or when a midpoint is not strictly inside its piece (float resolution).
+When the batch certifies with ``E < max_evaluations`` tests, the engine's running count
+never reached the cap.
+
+**Skipped queries** (``skip=True``): where a primitive pair's cheap bound makes both
+halves pass, coal is not asked (:mod:`dvc_pin.collision.primitive_bounds` says why the
+verdicts and Eq. (1) tests stay the engine's; the queries and clearance bounds differ).
 """
 
 from __future__ import annotations
@@ -87,9 +89,7 @@ def check_batch(checker: CollisionChecker, q_a: Any, q_b: Any, *, skip: bool = T
 
     Returns:
         ``(B, 4)`` rows: collision-free as 0/1, Eq. (1) tests, distance queries, and the
-        certified clearance lower bound [m] (NaN unless collision-free) — the numbers
-        ``checker.check`` reports for a segment it certifies (see the module for the
-        others).
+        certified clearance lower bound [m] (NaN unless collision-free); see the module.
 
     Raises:
         BadParameterError: ``q_a`` and ``q_b`` hold different numbers of configurations.
@@ -278,11 +278,7 @@ class _Batch:
         ell[ni] = np.minimum(ell[ni], tight)
 
     def _slack(self, d_a, d_b, ell, tight) -> np.ndarray:
-        """Eq. (1)'s slack ``d_a + d_b − 2 padding − ℓ``, ℓ as the engine's.
-
-        ``ell`` is the config-independent ℓ; ``tight`` (``bound="tight"``) the smaller of
-        it and the tight segment bound, used where the engine computes that bound.
-        """
+        """Eq. (1)'s slack ``d_a + d_b − 2 padding − ℓ``: ℓ ``ell``, or ``tight`` where the engine's is."""
         room = d_a + d_b
         if self.padding:
             room -= 2.0 * self.padding
@@ -347,7 +343,6 @@ class _Batch:
             counts = np.diff(np.append(starts, kp.size))
             seg, K = pc_seg[pieces], pieces.size
             rank = np.cumsum(first) - 1
-            # the halves of the open items: their ℓ now (they do not depend on d_m)
             k_seg, k_ch = it_seg[keep], it_ch[keep]
             pc_seg = np.concatenate([seg, seg])
             pc_s0 = np.concatenate([pc_s0[pieces], s_mid[pieces]])
@@ -357,7 +352,7 @@ class _Batch:
             n = k_seg.size
             d_a, d_b = it_da[keep], it_db[keep]
             d_mid = self._samples(seg, k_ch, starts, counts, s_mid[pieces], d_a, d_b, ell, tight)
-            # children: the open items of segments still open, on both halves
+            # children: the open items of segments still open, on both halves (their ℓ known)
             alive = np.flatnonzero(state[k_seg] == _OPEN)
             both = np.concatenate([alive, alive + n])
             it_seg, it_ch = np.tile(k_seg[alive], 2), np.tile(k_ch[alive], 2)
@@ -368,13 +363,9 @@ class _Batch:
         return self._rows()
 
     def _samples(self, seg, chans, starts, counts, s_mid, d_a, d_b, ell, tight) -> np.ndarray:
-        """The open pairs' clearances at each piece's midpoint; a failing one fails its segment.
+        """The open pairs' clearances at each piece's midpoint (``b`` or coal's, see the module).
 
-        With the cheap bounds (:mod:`dvc_pin.collision.primitive_bounds`), an item whose
-        bound ``b`` exceeds ``padding + tolerance`` and makes both halves pass Eq. (1) by
-        ``_SURE`` as the next level will test them (``d_m = b``; ``ell``, ``tight``: the
-        halves', left ones first) gets ``b``; the others ask coal: one ``at_many`` call
-        for the level where the checker's distances have one, else ``at`` per midpoint.
+        ``ell``, ``tight``: the halves' ℓ, left ones first. A failing one fails its segment.
         """
         Q = self.qa[seg] + s_mid[:, None] * self.dq[seg]
         piece = np.repeat(np.arange(seg.size), counts)
@@ -404,7 +395,7 @@ class _Batch:
         return out
 
     def _coal(self, Q, per_piece) -> np.ndarray:
-        """The checker's clearances of ``per_piece[k]`` at ``Q[k]``, concatenated."""
+        """The checker's clearances of ``per_piece[k]`` at ``Q[k]`` (one ``at_many`` if any)."""
         model, data, gm, gd = self.model, self.data, self.geometry_model, self.geometry_data
         at_many = getattr(self.checker.pair_distances, "at_many", None)
         if at_many is not None:

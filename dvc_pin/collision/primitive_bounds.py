@@ -41,6 +41,28 @@ distance) and coal's ``d ≥ d*`` (GJK's point of the Minkowski difference is no
 than the nearest one; a closed-form distance is exact to rounding, which ``ε``
 covers), and ``f`` increases, ``f(b) − rounding − ε ≤ f(d) − rounding``: the cheap
 clearance is at most the checker's, hence a lower bound of the true distance.
+
+**Skipping coal queries in the batch** (:func:`~dvc_pin.collision.batch.check_batch`,
+``skip=True``). At the midpoint ``m`` of a piece ``[a, b]`` where a pair is still open,
+the two halves' ℓ do not depend on ``d_m`` (the config-independent ℓ is the piece
+share times the segment's; the tight one comes from the radii envelope of the segment's
+ends), only *whether* the engine uses the tight one does (``room = d_a + d_m − 2
+padding`` against ℓ, and ``try_tight``). The batch computes both halves' ℓ before the
+midpoint, gets the cheap bound ``c`` there and, when ``c > padding + tolerance`` and
+both halves pass Eq. (1) with ``d_m = c`` by the very test the next level applies (by
+1e-12 m, above the ~1e-16 rounding of ℓ), does not ask coal and uses ``d_m = c``;
+otherwise it asks coal and uses coal's clearance ``d`` alone.
+
+*The tree is the engine's.* The engine uses ``d ≥ c`` (above). A half's test is
+monotone in ``d_m``: if it passes with ``c`` and ``room(d) > ℓ_independent``, it passes
+with ``d`` whatever ℓ is used; otherwise ``room(c) ≤ room(d) ≤ ℓ_independent``, so it
+passed with ``c`` only through the tight ℓ, which it still uses at ``d`` (``room(d) >
+room(c) > try_tight · ℓ``), with more room. So the engine closes both halves too, and
+where coal is asked the batch's ``d_m`` is the engine's: the same pieces, Eq. (1)
+tests and verdicts. The distance queries are fewer, and a certified clearance lower
+bound (the minimum of ``(d_a + d_b − ℓ) / 2``) may differ either way — a smaller
+``d_m`` may call for the tight ℓ, which is smaller — but every ``d`` and ℓ in it is
+sound, so it is still a lower bound (tested against dense sampling).
 """
 
 from __future__ import annotations
@@ -68,8 +90,9 @@ def _shape(geometry) -> tuple[int, np.ndarray]:
         return _SOLID, np.array([0.0, 0.0, 0.0, geometry.halfLength, 0.0, geometry.radius + swept])
     if isinstance(geometry, coal.Sphere):
         return _SOLID, np.array([0.0, 0.0, 0.0, 0.0, 0.0, geometry.radius + swept])
-    if isinstance(geometry, coal.Halfspace) and swept == 0.0:
-        return _HALFSPACE, np.array([*geometry.n, geometry.d, 0.0, 0.0])
+    if isinstance(geometry, coal.Halfspace) and swept == 0.0:  # {n·x ≤ d}, n made unit
+        n = np.linalg.norm(geometry.n)
+        return _HALFSPACE, np.array([*(geometry.n / n), geometry.d / n, 0.0, 0.0])
     return _OTHER, np.zeros(6)
 
 
@@ -94,6 +117,7 @@ class PrimitiveBounds:
         self.own = e + (r + rho)[:, None]  # h of a solid's own axes x, y, z
         self.own[:, 2] += L - rho
         self.params_t, self.own_t = self.params.T.copy(), self.own.T.copy()
+        self.inner = r + e.min(axis=1) + np.minimum(L, rho)  # [m] an inscribed ball's radius
         self.parent = np.array([g.parentJoint for g in objects], dtype=np.intp)
         self.local = np.array([g.placement.homogeneous for g in objects]).reshape(-1, 4, 4)
         a, b = (np.array([p[i] for p in pairs], dtype=np.intp) for i in (0, 1))
@@ -106,15 +130,22 @@ class PrimitiveBounds:
         self.gap, self.rounding = distances.gjk_gap, distances.rounding
         size = np.abs(self.params).sum(axis=1) + np.abs(self.local[:, :3, 3]).sum(axis=1)
         self.scale = size[a] + size[b] + 10.0  # [m] the numbers' size (10 m: the centres)
-        self.local_R = self.local[:, :3, :3].transpose(1, 2, 0).copy()
-        self.local_t = self.local[:, :3, 3].T.copy()
+        moving = self.parent > 0
+        self.moving, self.fixed = np.flatnonzero(moving), np.flatnonzero(~moving)
+        self.fixed_R = self.local[self.fixed, :3, :3].transpose(1, 2, 0).copy()  # (3, 3, F) world
+        self.fixed_t = self.local[self.fixed, :3, 3].T.copy()
+        self.moving_R = self.local[self.moving, :3, :3].transpose(1, 2, 0).copy()  # (3, 3, M) in the joint
+        self.moving_t = self.local[self.moving, :3, 3].T.copy()
+        self.moving_parent = self.parent[self.moving]
         self.joints = []
         for j in range(1, model.njoints):
+            joint, M = model.joints[j], model.jointPlacements[j]
             axis = local_axis(model, j)
             K = np.array([[0.0, -axis[2], axis[1]], [axis[2], 0.0, -axis[0]], [-axis[1], axis[0], 0.0]])
-            M = model.jointPlacements[j]
-            self.joints.append((int(model.parents[j]), M.rotation.copy(), M.translation.copy(), axis, K,
-                                K @ K, is_revolute(model.joints[j]), model.joints[j].idx_q))
+            # M exp(q ŝ) = M + sin q M K + (1 − cos q) M K² (revolute), M (prismatic: t + q M z)
+            terms = np.stack([M.rotation, M.rotation @ K, M.rotation @ K @ K]).reshape(3, 9).T.copy()
+            self.joints.append((int(model.parents[j]), terms, M.translation.copy(), M.rotation @ axis,
+                                is_revolute(joint), joint.idx_q))
 
     @property
     def any(self) -> bool:
@@ -132,35 +163,45 @@ class PrimitiveBounds:
         first, so that the bounds are elementwise operations over samples.
         """
         N = len(qs)
-        R = [np.broadcast_to(np.eye(3), (N, 3, 3))]
-        t = [np.zeros((N, 3))]
-        for parent, M_R, M_t, axis, K, K2, revolute, iq in self.joints:
-            Rp = R[parent].reshape(-1, 3)
-            tj = t[parent] + (Rp @ M_t).reshape(N, 3)
-            RM = Rp @ M_R
+        coefficients = np.stack([np.ones_like(qs), np.sin(qs), 1.0 - np.cos(qs)])  # (3, N, nq)
+        R: list = [None]
+        t: list = [None]
+        for parent, terms, M_t, slide, revolute, iq in self.joints:
             if revolute:
-                q = qs[:, iq, None, None]
-                Rj = RM.reshape(N, 3, 3) + np.sin(q) * (RM @ K).reshape(N, 3, 3)
-                Rj += (1.0 - np.cos(q)) * (RM @ K2).reshape(N, 3, 3)
+                MR = (terms @ coefficients[:, :, iq]).reshape(3, 3, N)
             else:
-                Rj = RM.reshape(N, 3, 3)
-                tj = tj + (RM @ axis).reshape(N, 3) * qs[:, iq, None]
+                MR = np.broadcast_to(terms[:, :1].reshape(3, 3, 1), (3, 3, N))
+            if parent:
+                Rp = R[parent]
+                Rj, tj = _product(Rp, MR), t[parent] + _apply(Rp, M_t)
+                if not revolute:
+                    tj += _apply(Rp, slide) * qs[:, iq]
+            else:
+                Rj, tj = MR, np.broadcast_to(M_t[:, None], (3, N))
+                if not revolute:
+                    tj = tj + slide[:, None] * qs[:, iq]
             R.append(Rj)
             t.append(tj)
-        Ri = np.stack(R, axis=3)[..., self.parent]  # (N, 3, 3, G) each geometry's joint
-        ti = np.stack(t, axis=2)[..., self.parent]  # (N, 3, G)
-        L_R, L_t = self.local_R, self.local_t  # (3, 3, G), (3, G)
-        Rg = Ri[:, :, 0, None] * L_R[0] + Ri[:, :, 1, None] * L_R[1] + Ri[:, :, 2, None] * L_R[2]
-        tg = ti + Ri[:, :, 0] * L_t[0] + Ri[:, :, 1] * L_t[1] + Ri[:, :, 2] * L_t[2]
-        return np.ascontiguousarray(Rg.transpose(1, 2, 0, 3)), np.ascontiguousarray(tg.transpose(1, 0, 2))
+        G = self.kind.size
+        Rg, tg = np.empty((3, 3, N, G)), np.empty((3, N, G))
+        Rg[:, :, :, self.fixed] = self.fixed_R[:, :, None]
+        tg[:, :, self.fixed] = self.fixed_t[:, None]
+        if self.moving.size:
+            Ri = np.stack([R[j] for j in self.moving_parent], axis=3)  # (3, 3, N, M)
+            ti = np.stack([t[j] for j in self.moving_parent], axis=2)
+            Rg[:, :, :, self.moving] = _product(Ri, self.moving_R[:, :, None])
+            tg[:, :, self.moving] = ti + _apply(Ri, self.moving_t)
+        return Rg, tg
 
     def at(self, qs: np.ndarray, sample: np.ndarray, channels: np.ndarray,
            wanted: np.ndarray | None = None) -> np.ndarray:
         """Clearance lower bounds [m] of pairs ``channels`` at configurations ``qs[sample]``.
 
         Each at most the checker's clearance of that pair there (see the module); ``−inf``
-        for a pair without a cheap bound, and, with ``wanted``, for the two solids whose
-        centres are at most ``wanted`` apart (every axis gives at most ``|c_B − c_A|``).
+        for a pair without a cheap bound, and, with ``wanted`` (``≥ 0``), for the two
+        solids that cannot be more than ``wanted`` apart: each holds the ball of radius
+        ``inner`` about its centre (``r + min e_i + min(L, ρ)``), so ``dist(A, B) ≤
+        max(0, |c_B − c_A| − inner_A − inner_B)``.
         """
         out = np.full(len(channels), -np.inf)
         use = self.usable[channels]
@@ -170,7 +211,8 @@ class PrimitiveBounds:
         if wanted is not None:
             c = channels
             delta = t[:, sample, self.second[c]] - t[:, sample, self.first[c]]
-            use &= self.half[c] | (_dot(delta, delta) > np.maximum(wanted, 0.0) ** 2)
+            reach = np.maximum(wanted, 0.0) + self.inner[self.first[c]] + self.inner[self.second[c]]
+            use &= self.half[c] | (_dot(delta, delta) > reach * reach)
         use = np.flatnonzero(use)
         k, c = sample[use], channels[use]
         a, b, half = self.first[c], self.second[c], self.half[c]
@@ -218,15 +260,27 @@ class PrimitiveBounds:
 
 
 def _support(W: np.ndarray, p: np.ndarray) -> np.ndarray:
-    """``h(u)``, ``(A, K)``, of shapes ``p`` (``(6, K)``) at ``W`` (``(A, 3, K)``, each shape's frame)."""
+    """``h(u)``, ``(A, K)``, of shapes ``p`` (``(6, K)``) at ``W`` (``(A, 3, K)``, each shape's frame).
+
+    For unit ``u``; at ``u = 0`` it is ``ρ + r ≥ h(0) = 0``, so the bound only drops.
+    """
     W = W.transpose(1, 0, 2)  # (3, A, K)
     z = W[2]
-    norm2 = _dot(W, W)
     h = _dot(np.abs(W), p[:3, None])
     h += p[3] * np.abs(z)
-    h += p[4] * np.sqrt(np.maximum(0.0, norm2 - z * z))
-    h += p[5] * np.sqrt(norm2)
+    h += p[4] * np.sqrt(np.maximum(0.0, 1.0 - z * z))
+    h += p[5]
     return h
+
+
+def _product(A: np.ndarray, B: np.ndarray) -> np.ndarray:
+    """``A B`` of 3 × 3 matrices, components first, broadcasting the rest."""
+    return A[:, 0, None] * B[0] + A[:, 1, None] * B[1] + A[:, 2, None] * B[2]
+
+
+def _apply(A: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """``A v`` of 3 × 3 matrices and 3-vectors, components first, broadcasting the rest."""
+    return A[:, 0] * v[0] + A[:, 1] * v[1] + A[:, 2] * v[2]
 
 
 def _dot(x: np.ndarray, y: np.ndarray) -> np.ndarray:
