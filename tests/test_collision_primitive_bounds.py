@@ -99,12 +99,12 @@ def test_the_cheap_bound_never_exceeds_the_checkers_clearance(first, second):
     if (first, second) in _EXACT:  # a sphere pair or a half-space pair: exact but for the margins
         np.testing.assert_allclose(cheap, exact, rtol=0, atol=1e-8)
     # the placements are Pinocchio's
-    R, t = bounds.placements(qs[:5])
+    X = bounds.placements(qs[:5])
     for k, q in enumerate(qs[:5]):
         pin.updateGeometryPlacements(model, data, gm, gd, q)
         for g in range(2):
-            np.testing.assert_allclose(R[:, :, k, g], gd.oMg[g].rotation, atol=1e-12)
-            np.testing.assert_allclose(t[:, k, g], gd.oMg[g].translation, atol=1e-12)
+            np.testing.assert_allclose(X[:, :3, k, g], gd.oMg[g].rotation, atol=1e-12)
+            np.testing.assert_allclose(X[:, 3, k, g], gd.oMg[g].translation, atol=1e-12)
 
 
 def test_pairs_with_other_shapes_get_no_bound():

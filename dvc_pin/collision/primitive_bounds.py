@@ -130,68 +130,61 @@ class PrimitiveBounds:
         self.gap, self.rounding = distances.gjk_gap, distances.rounding
         size = np.abs(self.params).sum(axis=1) + np.abs(self.local[:, :3, 3]).sum(axis=1)
         self.scale = size[a] + size[b] + 10.0  # [m] the numbers' size (10 m: the centres)
+        self.inner_sum = self.inner[a] + self.inner[b]
         moving = self.parent > 0
         self.moving, self.fixed = np.flatnonzero(moving), np.flatnonzero(~moving)
-        self.fixed_R = self.local[self.fixed, :3, :3].transpose(1, 2, 0).copy()  # (3, 3, F) world
-        self.fixed_t = self.local[self.fixed, :3, 3].T.copy()
-        self.moving_R = self.local[self.moving, :3, :3].transpose(1, 2, 0).copy()  # (3, 3, M) in the joint
-        self.moving_t = self.local[self.moving, :3, 3].T.copy()
-        self.moving_parent = self.parent[self.moving]
+        affine = self.local[:, :3].transpose(1, 2, 0)  # (3, 4, G) [R | t] in the parent joint
+        self.fixed_pose = affine[:, :, self.fixed].copy()  # in the world
+        self.moving_pose = affine[:, :, self.moving].copy()
+        self.moving_parent = self.parent[self.moving].tolist()
         self.joints = []
+        revolute = np.zeros(model.nq, dtype=bool)
         for j in range(1, model.njoints):
             joint, M = model.joints[j], model.jointPlacements[j]
-            axis = local_axis(model, j)
+            axis, R, t = local_axis(model, j), M.rotation, M.translation
             K = np.array([[0.0, -axis[2], axis[1]], [axis[2], 0.0, -axis[0]], [-axis[1], axis[0], 0.0]])
-            # M exp(q ŝ) = M + sin q M K + (1 − cos q) M K² (revolute), M (prismatic: t + q M z)
-            terms = np.stack([M.rotation, M.rotation @ K, M.rotation @ K @ K]).reshape(3, 9).T.copy()
-            self.joints.append((int(model.parents[j]), terms, M.translation.copy(), M.rotation @ axis,
-                                is_revolute(joint), joint.idx_q))
+            # [R | t] exp(q ŝ) = [R + sin q R K + (1 − cos q) R K² | t] (revolute),
+            # [R | t + q R z] (prismatic): terms times (1, sin q, 1 − cos q) or (1, q, 0)
+            terms = np.zeros((3, 4, 3))  # row, column, coefficient
+            terms[:, :3, 0], terms[:, 3, 0] = R, t
+            if is_revolute(joint):
+                terms[:, :3, 1], terms[:, :3, 2] = R @ K, R @ K @ K
+                revolute[joint.idx_q] = True
+            else:
+                terms[:, 3, 1] = R @ axis
+            self.joints.append((int(model.parents[j]), terms.reshape(12, 3), joint.idx_q))
+        self.revolute_q = revolute
 
     @property
     def any(self) -> bool:
         """True when some pair has a cheap bound (else :meth:`at` is all ``−inf``)."""
         return bool(self.usable.any())
 
-    def placements(self, qs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """World rotations ``(3, 3, N, G)`` and centres ``(3, N, G)`` of every geometry at ``qs``.
+    def placements(self, qs: np.ndarray) -> np.ndarray:
+        """World poses ``[R | t]``, ``(3, 4, N, G)``, of every geometry at each row of ``qs``.
 
         Batched forward kinematics over the joint tree: ``oMi = oMi_parent · M_j ·
         exp(q_j ŝ_j)``, with Rodrigues ``exp = I + sin q K + (1 − cos q) K²`` for a
-        revolute joint (so ``R M exp = R M + sin q (R M K) + (1 − cos q) (R M K²)``: products
-        with constant matrices, one matrix product over all samples each), a slide along
-        the axis for a prismatic one; then ``oMg = oMi · placement``. Component axes come
-        first, so that the bounds are elementwise operations over samples.
+        revolute joint (``M_j exp`` is then constant matrices weighted by ``1, sin q,
+        1 − cos q``: one matrix product over all samples), a slide ``q z`` for a prismatic
+        one; then ``oMg = oMi · placement``. Component axes come first, so that each
+        product is a few elementwise operations over all samples.
         """
         N = len(qs)
-        coefficients = np.stack([np.ones_like(qs), np.sin(qs), 1.0 - np.cos(qs)])  # (3, N, nq)
-        R: list = [None]
-        t: list = [None]
-        for parent, terms, M_t, slide, revolute, iq in self.joints:
-            if revolute:
-                MR = (terms @ coefficients[:, :, iq]).reshape(3, 3, N)
-            else:
-                MR = np.broadcast_to(terms[:, :1].reshape(3, 3, 1), (3, 3, N))
-            if parent:
-                Rp = R[parent]
-                Rj, tj = _product(Rp, MR), t[parent] + _apply(Rp, M_t)
-                if not revolute:
-                    tj += _apply(Rp, slide) * qs[:, iq]
-            else:
-                Rj, tj = MR, np.broadcast_to(M_t[:, None], (3, N))
-                if not revolute:
-                    tj = tj + slide[:, None] * qs[:, iq]
-            R.append(Rj)
-            t.append(tj)
+        rev = self.revolute_q
+        coefficients = np.stack([np.ones_like(qs), np.where(rev, np.sin(qs), qs),
+                                 np.where(rev, 1.0 - np.cos(qs), 0.0)])  # (3, N, nq)
+        poses: list = [None]
+        for parent, terms, iq in self.joints:
+            M = (terms @ coefficients[:, :, iq]).reshape(3, 4, N)
+            poses.append(M if parent == 0 else _compose(poses[parent], M))
         G = self.kind.size
-        Rg, tg = np.empty((3, 3, N, G)), np.empty((3, N, G))
-        Rg[:, :, :, self.fixed] = self.fixed_R[:, :, None]
-        tg[:, :, self.fixed] = self.fixed_t[:, None]
+        out = np.empty((3, 4, N, G))
+        out[:, :, :, self.fixed] = self.fixed_pose[:, :, None]
         if self.moving.size:
-            Ri = np.stack([R[j] for j in self.moving_parent], axis=3)  # (3, 3, N, M)
-            ti = np.stack([t[j] for j in self.moving_parent], axis=2)
-            Rg[:, :, :, self.moving] = _product(Ri, self.moving_R[:, :, None])
-            tg[:, :, self.moving] = ti + _apply(Ri, self.moving_t)
-        return Rg, tg
+            parents = np.stack([poses[j] for j in self.moving_parent], axis=3)  # (3, 4, N, M)
+            out[:, :, :, self.moving] = _compose(parents, self.moving_pose[:, :, None])
+        return out
 
     def at(self, qs: np.ndarray, sample: np.ndarray, channels: np.ndarray,
            wanted: np.ndarray | None = None) -> np.ndarray:
@@ -207,11 +200,11 @@ class PrimitiveBounds:
         use = self.usable[channels]
         if not use.any():
             return out
-        R, t = self.placements(qs)
+        X = self.placements(qs)
         if wanted is not None:
             c = channels
-            delta = t[:, sample, self.second[c]] - t[:, sample, self.first[c]]
-            reach = np.maximum(wanted, 0.0) + self.inner[self.first[c]] + self.inner[self.second[c]]
+            delta = X[:, 3, sample, self.second[c]] - X[:, 3, sample, self.first[c]]
+            reach = np.maximum(wanted, 0.0) + self.inner_sum[c]
             use &= self.half[c] | (_dot(delta, delta) > reach * reach)
         use = np.flatnonzero(use)
         k, c = sample[use], channels[use]
@@ -220,11 +213,13 @@ class PrimitiveBounds:
         h = np.flatnonzero(half)
         if h.size:
             kh, ah, bh = k[h], a[h], b[h]
-            raw[h] = self._to_halfspace(R[:, :, kh, ah], t[:, kh, ah], R[:, :, kh, bh], t[:, kh, bh], ah, bh)
+            X_a, X_b = X[:, :, kh, ah], X[:, :, kh, bh]
+            raw[h] = self._to_halfspace(X_a[:, :3], X_a[:, 3], X_b[:, :3], X_b[:, 3], ah, bh)
         s = np.flatnonzero(~half)
         if s.size:
             ks, as_, bs = k[s], a[s], b[s]
-            raw[s] = self._solids(R[:, :, ks, as_], t[:, ks, as_], R[:, :, ks, bs], t[:, ks, bs], as_, bs)
+            X_a, X_b = X[:, :, ks, as_], X[:, :, ks, bs]
+            raw[s] = self._solids(X_a[:, :3], X_a[:, 3], X_b[:, :3], X_b[:, 3], as_, bs)
         raw -= 1e-9 + 1e-12 * self.scale[c]
         out[use] = raw - (self.gap[c] / np.maximum(raw, SQRT_GJK_GAP) + self.rounding[c])
         return out
@@ -250,14 +245,14 @@ class PrimitiveBounds:
         C = _dot(R_a[:, :, None], R_b[:, None, :])  # (3, 3, K)
         d_a = _dot(R_a, delta[:, None])
         d_b = _dot(R_b, delta[:, None])
-        p_a, p_b = self.params_t[:, a], self.params_t[:, b]
-        best = np.abs(d_a) - self.own_t[:, a] - _support(C, p_b)
-        np.maximum(best, np.abs(d_b) - self.own_t[:, b] - _support(C.transpose(1, 0, 2), p_a), out=best)
         norm = np.sqrt(_dot(delta, delta))
         inv = 1.0 / np.where(norm > 0.0, norm, 1.0)
-        centre = norm - _support((d_a * inv)[None], p_a)[0] - _support((d_b * inv)[None], p_b)[0]
-        return np.maximum(best.max(axis=0), centre)
-
+        # h_A at B's axes and the centre direction, h_B at A's axes and the centre direction
+        h_a = _support(np.concatenate([C.transpose(1, 0, 2), (d_a * inv)[None]]), self.params_t[:, a])
+        h_b = _support(np.concatenate([C, (d_b * inv)[None]]), self.params_t[:, b])
+        best = np.abs(d_a) - self.own_t[:, a] - h_b[:3]
+        np.maximum(best, np.abs(d_b) - self.own_t[:, b] - h_a[:3], out=best)
+        return np.maximum(best.max(axis=0), norm - h_a[3] - h_b[3])
 
 def _support(W: np.ndarray, p: np.ndarray) -> np.ndarray:
     """``h(u)``, ``(A, K)``, of shapes ``p`` (``(6, K)``) at ``W`` (``(A, 3, K)``, each shape's frame).
@@ -273,14 +268,11 @@ def _support(W: np.ndarray, p: np.ndarray) -> np.ndarray:
     return h
 
 
-def _product(A: np.ndarray, B: np.ndarray) -> np.ndarray:
-    """``A B`` of 3 × 3 matrices, components first, broadcasting the rest."""
-    return A[:, 0, None] * B[0] + A[:, 1, None] * B[1] + A[:, 2, None] * B[2]
-
-
-def _apply(A: np.ndarray, v: np.ndarray) -> np.ndarray:
-    """``A v`` of 3 × 3 matrices and 3-vectors, components first, broadcasting the rest."""
-    return A[:, 0] * v[0] + A[:, 1] * v[1] + A[:, 2] * v[2]
+def _compose(A: np.ndarray, B: np.ndarray) -> np.ndarray:
+    """``A B`` of poses ``[R | t]`` (``(3, 4, ...)``, components first, broadcasting the rest)."""
+    out = A[:, 0, None] * B[0] + A[:, 1, None] * B[1] + A[:, 2, None] * B[2]
+    out[:, 3] += A[:, 3]
+    return out
 
 
 def _dot(x: np.ndarray, y: np.ndarray) -> np.ndarray:
