@@ -349,12 +349,11 @@ class _Batch:
             pc_s1 = np.concatenate([s_mid[pieces], pc_s1[pieces]])
             ell, tight = self._ell(np.concatenate([k_seg, k_seg]), np.concatenate([k_ch, k_ch]),
                                    np.concatenate([rank, rank + K]), pc_seg, pc_s0, pc_s1)
-            n = k_seg.size
             d_a, d_b = it_da[keep], it_db[keep]
             d_mid = self._samples(seg, k_ch, starts, counts, s_mid[pieces], d_a, d_b, ell, tight)
             # children: the open items of segments still open, on both halves (their ℓ known)
             alive = np.flatnonzero(state[k_seg] == _OPEN)
-            both = np.concatenate([alive, alive + n])
+            both = np.concatenate([alive, alive + k_seg.size])
             it_seg, it_ch = np.tile(k_seg[alive], 2), np.tile(k_ch[alive], 2)
             it_piece = np.concatenate([rank[alive], rank[alive] + K])
             it_da = np.concatenate([d_a[alive], d_mid[alive]])
@@ -382,12 +381,16 @@ class _Batch:
             out[sure] = b[sure]
             ask[sure] = False
         asked = np.flatnonzero(ask)
-        if asked.size:
+        if asked.size == chans.size:  # every item asks coal
+            lists, ends = chans.tolist(), (starts + counts).tolist()
+            out = self._coal(Q, [lists[a:b] for a, b in zip(starts.tolist(), ends, strict=True)])
+            np.add.at(self.queries, seg, counts)
+        elif asked.size:
             n_asked = np.bincount(piece[asked], minlength=seg.size)
             with_asked = np.flatnonzero(n_asked)
-            bounds = np.cumsum(n_asked)
+            ends = np.cumsum(n_asked)[with_asked].tolist()
             lists = chans[asked].tolist()
-            per_piece = [lists[bounds[j] - n_asked[j]:bounds[j]] for j in with_asked.tolist()]
+            per_piece = [lists[b - k:b] for b, k in zip(ends, n_asked[with_asked].tolist(), strict=True)]
             out[asked] = self._coal(Q[with_asked], per_piece)
             np.add.at(self.queries, seg, n_asked)
         failed = seg[np.minimum.reduceat(out, starts) <= self.fail_level]
