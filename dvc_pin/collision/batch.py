@@ -1,27 +1,24 @@
 """Many segments certified at once: the engine's bisection, level by level.
 
-The per-segment check (:func:`~dvc_pin.certifier.certify` with a provider of
-:mod:`dvc_pin.collision.bounds`) spends most of its time in a few dozen small numpy
-calls made once per bisection piece. :func:`check_batch` runs the same bisection on a
-batch of segments *level-synchronously*: every (segment, piece, pair) *item* open at one
-depth gets its ℓ, its Eq. (1) slack and its verdict in a few array operations over all
-items, and only the work that belongs to one sample stays per sample: one midpoint per
-(segment, piece) with open pairs, its kinematics and placements, and a distance lower
-bound for each of its open pairs (``checker.pair_distances.at`` or its ``at_many``, the
-per-segment check's own: :mod:`dvc_pin.collision.distances`, :mod:`~.mesh_bounds`).
+The per-segment check (:func:`~dvc_pin.certifier.certify`, :mod:`dvc_pin.collision.
+bounds`) spends most of its time in small numpy calls made once per piece.
+:func:`check_batch` runs the same bisection *level-synchronously*: every (segment,
+piece, pair) *item* open at one depth gets its ℓ, Eq. (1) slack and verdict in a few
+array operations over all items; per sample stay only one midpoint per (segment, piece)
+with open pairs and its pairs' distance lower bounds (``checker.pair_distances.at`` or
+``at_many``, the per-segment check's own: :mod:`~.distances`, :mod:`~.mesh_bounds`).
 
-**The same numbers.** On a piece ``[s_a, s_b]`` of share ``w = s_b − s_a`` of segment
-``i``, an item's ℓ is ``w`` times the segment's config-independent ℓ (``min(C_1 |Δq|,
-C_2 |Δq|)``, :mod:`dvc_pin.collision.pair_travel`); with ``bound="tight"``, for the
-items where that fails Eq. (1) (and, with ``try_tight``, nearly passes), the smaller
-of it and the segment bound of :meth:`TightProvider._tight_on_piece
-<dvc_pin.collision.bounds.TightProvider>`: the envelope ``E(s) = min(A + T s, B − T
-s)`` of the radii ``D`` at the segment's two ends (one batched :meth:`~dvc_pin.travel.
-body.MotionBounds.radii_of` for the ends still without radii), the tent integral with
-slopes ``w T``, capped by ``r_j``, summed with weights ``w |Δq_j|`` over each
-direction's joints. Neither depends on the clearances, so both are computed for the two
-halves of every open item before its midpoint is sampled. The elementwise operations
-are the provider's, in its order; only the sums over the joints may be ordered
+**The same numbers.** On a piece of share ``w`` of a segment, an item's ℓ is ``w``
+times the segment's config-independent ℓ (``min(C_1 |Δq|, C_2 |Δq|)``,
+:mod:`~.pair_travel`); with ``bound="tight"``, for the items where that fails Eq. (1)
+(and, with ``try_tight``, nearly passes), the smaller of it and the segment bound of
+:meth:`TightProvider._tight_on_piece <dvc_pin.collision.bounds.TightProvider>`: the
+envelope ``E(s) = min(A + T s, B − T s)`` of the radii ``D`` at the segment's ends (one
+batched :meth:`~dvc_pin.travel.body.MotionBounds.radii_of` for the ends without radii),
+the tent integral with slopes ``w T``, capped by ``r_j``, summed with weights ``w
+|Δq_j|`` over each direction's joints (for the halves of every open item ahead of the
+midpoint when skipping: neither ℓ depends on the clearances). The elementwise
+operations are the provider's, in its order; the sums over the joints may be ordered
 differently (a BLAS product there), so ℓ is the provider's to rounding (~1e-16).
 
 **Soundness.** A segment is answered certified only when no item of it is left open:
@@ -277,27 +274,32 @@ class _Batch:
         tight *= w[ni]
         ell[ni] = np.minimum(ell[ni], tight)
 
-    def _slack(self, d_a, d_b, ell, tight) -> np.ndarray:
-        """Eq. (1)'s slack ``d_a + d_b − 2 padding − ℓ``: ℓ ``ell``, or ``tight`` where the engine's is."""
+    def _slack(self, d_a, d_b, ell, tight, where=None) -> np.ndarray:
+        """Eq. (1)'s slack ``d_a + d_b − 2 padding − ℓ``, ℓ the engine's (tight: ahead, or here)."""
         room = d_a + d_b
         if self.padding:
             room -= 2.0 * self.padding
-        if tight is None:
+        if not self.tight:
             return room - ell
         need = ell >= room
         if self.try_tight:
             need &= room > self.try_tight * ell
+        if tight is None:
+            ell = ell.copy()
+            if need.any():
+                self._tighten(ell, need, *where)
+            return room - ell
         return room - np.where(need, tight, ell)
 
-    def _ell(self, it_seg, it_ch, it_piece, pc_seg, pc_s0, pc_s1):
-        """The items' config-independent ℓ, and (tight bound) the smaller of it and the tight one."""
+    def _ell(self, it_seg, it_ch, it_piece, pc_seg, pc_s0, pc_s1, ahead=False):
+        """The config-independent ℓ, (``ahead``) the smaller of it and the tight one, and ``w``."""
         w = (pc_s1 - pc_s0)[it_piece]
         ell = self.root_ell[it_seg, it_ch] * w
-        if not self.tight:
-            return ell, None
+        if not (self.tight and ahead):
+            return ell, None, w
         tight = ell.copy()
         self._tighten(tight, np.ones(ell.size, dtype=bool), it_piece, it_ch, w, pc_seg, pc_s0, pc_s1)
-        return ell, tight
+        return ell, tight, w
 
     # ------------------------------------------------------------------ run
     def run(self) -> np.ndarray:
@@ -311,11 +313,9 @@ class _Batch:
         it_da = self.end_d[self.end_a[it_seg], it_ch]
         it_db = self.end_d[self.end_b[it_seg], it_ch]
         pc_seg, pc_s0, pc_s1 = live, np.zeros(live.size), np.ones(live.size)
-        it_ell, it_tight = np.empty(0), None
-        if live.size:
-            it_ell, it_tight = self._ell(it_seg, it_ch, it_piece, pc_seg, pc_s0, pc_s1)
+        it_ell, it_tight, it_w = self._ell(it_seg, it_ch, it_piece, pc_seg, pc_s0, pc_s1)
         while it_seg.size:
-            slack = self._slack(it_da, it_db, it_ell, it_tight)
+            slack = self._slack(it_da, it_db, it_ell, it_tight, (it_piece, it_ch, it_w, pc_seg, pc_s0, pc_s1))
             closed = slack > 0.0
             self.evaluations += np.bincount(it_seg, minlength=self.B)
             np.minimum.at(self.lower, it_seg[closed], 0.5 * slack[closed] + self.padding)
@@ -347,8 +347,9 @@ class _Batch:
             pc_seg = np.concatenate([seg, seg])
             pc_s0 = np.concatenate([pc_s0[pieces], s_mid[pieces]])
             pc_s1 = np.concatenate([s_mid[pieces], pc_s1[pieces]])
-            ell, tight = self._ell(np.concatenate([k_seg, k_seg]), np.concatenate([k_ch, k_ch]),
-                                   np.concatenate([rank, rank + K]), pc_seg, pc_s0, pc_s1)
+            ell, tight, w = self._ell(np.concatenate([k_seg, k_seg]), np.concatenate([k_ch, k_ch]),
+                                      np.concatenate([rank, rank + K]), pc_seg, pc_s0, pc_s1,
+                                      self.cheap is not None)  # the skip test's: ahead
             d_a, d_b = it_da[keep], it_db[keep]
             d_mid = self._samples(seg, k_ch, starts, counts, s_mid[pieces], d_a, d_b, ell, tight)
             # children: the open items of segments still open, on both halves (their ℓ known)
@@ -358,14 +359,11 @@ class _Batch:
             it_piece = np.concatenate([rank[alive], rank[alive] + K])
             it_da = np.concatenate([d_a[alive], d_mid[alive]])
             it_db = np.concatenate([d_mid[alive], d_b[alive]])
-            it_ell, it_tight = ell[both], None if tight is None else tight[both]
+            it_ell, it_tight, it_w = ell[both], None if tight is None else tight[both], w[both]
         return self._rows()
 
     def _samples(self, seg, chans, starts, counts, s_mid, d_a, d_b, ell, tight) -> np.ndarray:
-        """The open pairs' clearances at each piece's midpoint (``b`` or coal's, see the module).
-
-        ``ell``, ``tight``: the halves' ℓ, left ones first. A failing one fails its segment.
-        """
+        """Midpoint clearances (``b`` or coal's; halves' ℓ left first); a failing one fails its segment."""
         Q = self.qa[seg] + s_mid[:, None] * self.dq[seg]
         piece = np.repeat(np.arange(seg.size), counts)
         out = np.full(chans.size, np.nan)
@@ -400,8 +398,7 @@ class _Batch:
     def _coal(self, Q, per_piece) -> np.ndarray:
         """The checker's clearances of ``per_piece[k]`` at ``Q[k]`` (one ``at_many`` if any)."""
         model, data, gm, gd = self.model, self.data, self.geometry_model, self.geometry_data
-        at_many = getattr(self.checker.pair_distances, "at_many", None)
-        if at_many is not None:
+        if (at_many := getattr(self.checker.pair_distances, "at_many", None)) is not None:
             return at_many(model, data, gm, gd, Q, per_piece)
         return np.concatenate([self.at(model, data, gm, gd, q, np.array(c, dtype=np.intp))
                                for q, c in zip(Q, per_piece, strict=True)])

@@ -155,11 +155,6 @@ class PrimitiveBounds:
             self.joints.append((int(model.parents[j]), terms.reshape(12, 3), joint.idx_q))
         self.revolute_q = revolute
 
-    @property
-    def any(self) -> bool:
-        """True when some pair has a cheap bound (else :meth:`at` is all ``−inf``)."""
-        return bool(self.usable.any())
-
     def placements(self, qs: np.ndarray) -> np.ndarray:
         """World poses ``[R | t]``, ``(3, 4, N, G)``, of every geometry at each row of ``qs``.
 
@@ -284,7 +279,8 @@ def primitive_bounds(checker) -> PrimitiveBounds | None:
     """The checker's :class:`PrimitiveBounds` (made once), or None where they never help.
 
     None unless the checker's clearances are :class:`PairDistances` (not the mesh
-    cascade), every joint is 1-dof revolute or prismatic, and some pair is primitive.
+    cascade), every joint is 1-dof revolute or prismatic, and at least half of the pairs
+    are primitive (fewer skip too few queries to pay for the bounds).
     """
     found = checker.__dict__.get("_primitive_bounds", False)
     if found is False:
@@ -292,6 +288,6 @@ def primitive_bounds(checker) -> PrimitiveBounds | None:
         plain = type(checker.pair_distances) is PairDistances
         if plain and all(is_revolute(j) or is_prismatic(j) for j in list(model.joints)[1:]):
             bounds = PrimitiveBounds(model, checker.geometry_model, checker.pairs, checker.pair_distances)
-            found = bounds if bounds.any else None
+            found = bounds if 2 * bounds.usable.sum() >= bounds.usable.size else None
         checker.__dict__["_primitive_bounds"] = found
     return found
