@@ -11,14 +11,15 @@ checker's defaults (``bound="tight"``, self-collision on) in ``scenes/bin_pickin
   ``check_segments`` (the batch) or, for "one by one", through a checker whose
   ``check_many`` loops over ``check`` (what ``check_segments`` did before).
 
-Printed: ms per edge of each, their ratio, whether the verdicts (and, for the certified
-edges, the Eq. (1) tests, distance queries and clearance bounds) are equal, whether the
-two builds kept the same edges with the same counts (and how far apart their stored
-clearance bounds are: rounding of ℓ's sums, ~1e-16 m), the eager 1000/100
-build extrapolated from the ms per edge with the ends known (on one and two workers),
-and with ``--profile`` cProfile's top functions of the batch with the ends known. With
-``--ur5 N``, also ``N`` random whole-range UR5 paths in ``scenes/ur5_boxes.yaml`` on the
-meshes and on the hulls (ends not known), one by one and at once:
+Printed: ms per edge of each (CPU time of this process for the edges, robust to other
+load on the machine; wall time for the builds), their ratios, whether the verdicts
+(and, for the certified edges, the Eq. (1) tests, distance queries and clearance bounds)
+are equal, whether the builds kept the same edges with the same counts (and how far
+apart their stored clearance bounds are), the eager 1000/100 build extrapolated from the
+ms per edge with the ends known (on one and two workers), and with ``--profile``
+cProfile's top functions of the batch with the ends known. With ``--ur5 N``, also ``N``
+random whole-range UR5 paths in ``scenes/ur5_boxes.yaml`` on the meshes and on the hulls
+(ends not known), one by one and at once:
 
     python benchmarks/bench_batch.py [--edges 2000] [--build 300/30] [--rounds 3] [--profile]
         [--ur5 128] [--chunk 64]
@@ -74,16 +75,16 @@ def _chunks(check_many, qa, qb, size=CHUNK):
 
 
 def _timed(checker, qa, qb, profiler=None, size=CHUNK):
-    """Rows and seconds, cold ends then known ends."""
+    """Rows and CPU seconds of this process (robust to other load), cold ends then known ends."""
     checker.endpoint_cache.clear()
-    t = time.perf_counter()
+    t = time.process_time()
     cold = _chunks(checker.check_many, qa, qb, size)
-    t_cold = time.perf_counter() - t
+    t_cold = time.process_time() - t
     if profiler is not None:
         profiler.enable()
-    t = time.perf_counter()
+    t = time.process_time()
     known = _chunks(checker.check_many, qa, qb, size)
-    t_known = time.perf_counter() - t
+    t_known = time.process_time() - t
     if profiler is not None:
         profiler.disable()
     return cold, known, t_cold, t_known
