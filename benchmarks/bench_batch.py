@@ -11,17 +11,23 @@ checker's defaults (``bound="tight"``, self-collision on) in ``scenes/bin_pickin
   ``check_segments`` (the batch) or, for "one by one", through a checker whose
   ``check_many`` loops over ``check`` (what ``check_segments`` did before).
 
-Printed: ms per edge of each, their ratio, whether the verdicts (and, for the certified
-edges, the Eq. (1) tests, distance queries and clearance bounds) are equal, whether the
-two builds kept the same edges with the same counts (and how far apart their stored
-clearance bounds are: rounding of ℓ's sums, ~1e-16 m), the eager 1000/100
-build extrapolated from the ms per edge with the ends known (on one and two workers),
-and with ``--profile`` cProfile's top functions of the batch with the ends known. With
-``--ur5 N``, also ``N`` random whole-range UR5 paths in ``scenes/ur5_boxes.yaml`` on the
-meshes and on the hulls (ends not known), one by one and at once:
+Printed: ms per edge of each (CPU time of this process for the edges, robust to other
+load on the machine; wall time for the builds), their ratios, whether the verdicts
+(and, for the certified edges, the Eq. (1) tests, distance queries and clearance bounds)
+are equal, whether the builds kept the same edges with the same counts (and how far
+apart their stored clearance bounds are), the eager 1000/100 build extrapolated from the
+ms per edge with the ends known (on one and two workers), and with ``--profile``
+cProfile's top functions of the batch with the ends known. With ``--ur5 N``, also ``N``
+random whole-range UR5 paths in ``scenes/ur5_boxes.yaml`` on the meshes and on the hulls
+(ends not known), one by one and at once:
 
     python benchmarks/bench_batch.py [--edges 2000] [--build 300/30] [--rounds 3] [--profile]
-        [--ur5 128]
+        [--ur5 128] [--chunk 64]
+
+"no skip" is the batch asking coal at every midpoint (``check_batch(..., skip=False)``);
+"batch" skips the queries the cheap primitive bounds make unneeded
+(:mod:`dvc_pin.collision.primitive_bounds`): queries per edge (all, and at midpoints:
+the ends' ``2 P`` are counted whether remembered or not) show how many.
 """
 
 from __future__ import annotations
@@ -41,6 +47,7 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from bench_collision_query import bin_edges, ur5_paths  # noqa: E402
 
 from dvc_pin import CollisionChecker  # noqa: E402
+from dvc_pin.collision.batch import check_batch  # noqa: E402
 from dvc_pin.planning import Roadmap  # noqa: E402
 from dvc_pin.planning.parallel import CHUNK  # noqa: E402
 
@@ -56,21 +63,28 @@ class OneByOne(CollisionChecker):
         return out
 
 
-def _chunks(check_many, qa, qb):
-    return np.concatenate([check_many(qa[s:s + CHUNK], qb[s:s + CHUNK]) for s in range(0, len(qa), CHUNK)])
+class NoSkip(CollisionChecker):
+    """The checker with ``check_many`` asking coal at every midpoint (no cheap primitive bounds)."""
+
+    def check_many(self, q_a, q_b):
+        return check_batch(self, q_a, q_b, skip=False)
 
 
-def _timed(checker, qa, qb, profiler=None):
-    """Rows and seconds, cold ends then known ends."""
+def _chunks(check_many, qa, qb, size=CHUNK):
+    return np.concatenate([check_many(qa[s:s + size], qb[s:s + size]) for s in range(0, len(qa), size)])
+
+
+def _timed(checker, qa, qb, profiler=None, size=CHUNK):
+    """Rows and CPU seconds of this process (robust to other load), cold ends then known ends."""
     checker.endpoint_cache.clear()
-    t = time.perf_counter()
-    cold = _chunks(checker.check_many, qa, qb)
-    t_cold = time.perf_counter() - t
+    t = time.process_time()
+    cold = _chunks(checker.check_many, qa, qb, size)
+    t_cold = time.process_time() - t
     if profiler is not None:
         profiler.enable()
-    t = time.perf_counter()
-    known = _chunks(checker.check_many, qa, qb)
-    t_known = time.perf_counter() - t
+    t = time.process_time()
+    known = _chunks(checker.check_many, qa, qb, size)
+    t_known = time.process_time() - t
     if profiler is not None:
         profiler.disable()
     return cold, known, t_cold, t_known
@@ -86,14 +100,23 @@ def _agree(a, b):
                 and np.allclose(a[free, 3], b[free, 3], rtol=0, atol=1e-9))
 
 
-def _same_build(a, b):
+def _agree_skipping(a, b):
+    """Same verdicts and Eq. (1) tests; no more queries; how the certified clearance bounds differ."""
+    free = b[:, 0] == 1
+    same = bool((a[:, 0] == b[:, 0]).all() and (a[free, 1] == b[free, 1]).all()
+                and (a[free, 2] <= b[free, 2]).all())
+    diff = a[free, 3] - b[free, 3]
+    return same, float(np.mean(diff < -1e-12)), float(np.mean(diff > 1e-12)), float(np.abs(diff).max())
+
+
+def _same_build(a, b, counts=True):
     """Same edges with the same counts; the largest difference of their stored clearance bounds."""
     ea = {(u, v): d for u, v, d in a.graph.edges(data=True)}
     eb = {(u, v): d for u, v, d in b.graph.edges(data=True)}
     if ea.keys() != eb.keys():
         return False, np.inf
-    same = all((ea[e]["evaluations"], ea[e]["distance_queries"]) == (eb[e]["evaluations"],
-               eb[e]["distance_queries"]) for e in ea)
+    keys = ("evaluations", "distance_queries") if counts else ("evaluations",)
+    same = all([ea[e][k] for k in keys] == [eb[e][k] for k in keys] for e in ea)
     return same, max((abs(ea[e]["clearance_lower_bound"] - eb[e]["clearance_lower_bound"]) for e in ea),
                      default=0.0)
 
@@ -124,10 +147,12 @@ def main(argv=None):
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--profile", action="store_true")
     parser.add_argument("--ur5", type=int, default=0, help="also N random UR5 paths")
+    parser.add_argument("--chunk", type=int, default=CHUNK, help="edges per check_many (not in the build)")
     args = parser.parse_args(argv)
     scene, _, edges, n_full = bin_edges(1000, 100, args.edges, args.seed)
     qa, qb = np.array([e[0] for e in edges]), np.array([e[1] for e in edges])
-    checkers = {"one by one": OneByOne(scene.robot, scene), "batch": CollisionChecker(scene.robot, scene)}
+    checkers = {"one by one": OneByOne(scene.robot, scene), "no skip": NoSkip(scene.robot, scene),
+                "batch": CollisionChecker(scene.robot, scene)}
     best = {k: [np.inf, np.inf, np.inf] for k in checkers}  # cold, known, build [s]
     rows, builds = {}, {}
     profiler = cProfile.Profile() if args.profile else None
@@ -135,7 +160,7 @@ def main(argv=None):
     for r in range(args.rounds):
         for name, checker in checkers.items():
             cold, known, t_cold, t_known = _timed(checker, qa, qb, profiler if name == "batch" and r == 0
-                                                  else None)
+                                                  else None, args.chunk)
             rows[name] = (cold, known)
             fresh = type(checker)(scene.robot, scene)
             roadmap = Roadmap.build(scene.robot, scene, fresh, n_vertices=v, k_neighbours=k, seed=args.seed,
@@ -146,21 +171,32 @@ def main(argv=None):
             b[2] = min(b[2], roadmap.stats.time_edges_s)
     n = len(qa)
     one, batch = best["one by one"], best["batch"]
-    print(f"bin 1000/100: {n} of its {n_full} candidate edges, chunks of {CHUNK}, fastest of {args.rounds}")
+    print(f"bin 1000/100: {n} of its {n_full} candidate edges, chunks of {args.chunk}, "
+          f"fastest of {args.rounds}")
     print(f"{'':<12}{'cold ms/edge':>14}{'known ms/edge':>15}{'build ' + args.build + ' edges s':>22}"
-          f"{'ms/edge':>9}  digest")
+          f"{'ms/edge':>9}{'queries/edge':>14}{'at midpoints':>14}  digest")
     n_build = builds["batch"].stats.edges_tried
+    n_ends = 2 * checkers["batch"].n_channels
     for name in checkers:
         c, kn, bs = best[name]
+        queries = rows[name][1][:, 2].mean()
         print(f"{name:<12}{1e3 * c / n:>14.3f}{1e3 * kn / n:>15.3f}{bs:>22.2f}{1e3 * bs / n_build:>9.3f}"
-              f"  {_digest(rows[name][1])}")
+              f"{queries:>14.1f}{queries - n_ends:>14.1f}  {_digest(rows[name][1])}")
+    no_skip = best["no skip"]
     print(f"ratio one by one / batch: cold {one[0] / batch[0]:.2f}, known {one[1] / batch[1]:.2f}, "
-          f"build {one[2] / batch[2]:.2f}")
-    same = all(_agree(rows["batch"][i], rows["one by one"][i]) for i in (0, 1))
-    print(f"verdicts equal, and counts and clearance bounds of the certified: {same}")
-    same, gap = _same_build(builds["batch"], builds["one by one"])
-    print(f"build {args.build}: {n_build} candidate edges, {builds['batch'].stats.edges_kept} kept; "
-          f"same edges and counts: {same}; stored clearance bounds differ by at most {gap:.1e} m")
+          f"build {one[2] / batch[2]:.2f}; no skip / batch: cold {no_skip[0] / batch[0]:.2f}, "
+          f"known {no_skip[1] / batch[1]:.2f}, build {no_skip[2] / batch[2]:.2f}")
+    same = all(_agree(rows["no skip"][i], rows["one by one"][i]) for i in (0, 1))
+    print(f"no skip: verdicts equal, and counts and clearance bounds of the certified: {same}")
+    same, lower, higher, gap = _agree_skipping(rows["batch"][1], rows["one by one"][1])
+    print(f"batch: verdicts and Eq. (1) tests equal, no more queries: {same}; certified clearance bounds "
+          f"lower than the engine's on {100 * lower:.1f}% of the certified, higher on {100 * higher:.1f}% "
+          f"(the tight ℓ), by at most {gap:.1e} m")
+    for name in ("no skip", "batch"):
+        same, gap = _same_build(builds[name], builds["one by one"], counts=name == "no skip")
+        kept = builds[name].stats.edges_kept
+        print(f"build {args.build} ({name}): {n_build} candidate edges, {kept} kept; "
+              f"same edges and counts: {same}; stored clearance bounds differ by at most {gap:.1e} m")
     for name in checkers:
         per_core = n_full * best[name][1] / n
         print(f"eager 1000/100 extrapolated ({name}, ends known): {per_core:.1f} s on one worker, "

@@ -1,29 +1,25 @@
 """Many segments certified at once: the engine's bisection, level by level.
 
-The per-segment check (:func:`~dvc_pin.certifier.certify` with a provider of
-:mod:`dvc_pin.collision.bounds`) spends most of its time in a few dozen small numpy
-calls made once per bisection piece. :func:`check_batch` runs the same bisection on a
-batch of segments *level-synchronously*: every (segment, piece, pair) *item* open at one
-depth gets its ℓ, its Eq. (1) slack and its verdict in a few array operations over all
-items, and only the work that belongs to one sample stays per sample: one midpoint per
-(segment, piece) with open pairs, its kinematics and placements, and a distance lower
-bound for each of its open pairs (``checker.pair_distances.at`` or its ``at_many``, the
-per-segment check's own, so the same lower bounds: :mod:`dvc_pin.collision.distances`,
-:mod:`dvc_pin.collision.mesh_bounds`).
+The per-segment check (:func:`~dvc_pin.certifier.certify`, :mod:`dvc_pin.collision.
+bounds`) spends most of its time in small numpy calls made once per piece.
+:func:`check_batch` runs the same bisection *level-synchronously*: every (segment,
+piece, pair) *item* open at one depth gets its ℓ, Eq. (1) slack and verdict in a few
+array operations over all items; per sample stay only one midpoint per (segment, piece)
+with open pairs and its pairs' distance lower bounds (``checker.pair_distances.at`` or
+``at_many``, the per-segment check's own: :mod:`~.distances`, :mod:`~.mesh_bounds`).
 
-**The same numbers.** On a piece ``[s_a, s_b]`` of share ``w = s_b − s_a`` of segment
-``i``, an item's ℓ is ``w`` times the segment's config-independent ℓ (``min(C_1 |Δq|,
-C_2 |Δq|)``, :mod:`dvc_pin.collision.pair_travel`); with ``bound="tight"``, for the
-items where that fails Eq. (1) (and, with ``try_tight``, nearly passes), the smaller
-of it and the segment bound of
+**The same numbers.** On a piece of share ``w`` of a segment, an item's ℓ is ``w``
+times the segment's config-independent ℓ (``min(C_1 |Δq|, C_2 |Δq|)``,
+:mod:`~.pair_travel`); with ``bound="tight"``, for the items where that fails Eq. (1)
+(and, with ``try_tight``, nearly passes), the smaller of it and the segment bound of
 :meth:`TightProvider._tight_on_piece <dvc_pin.collision.bounds.TightProvider>`: the
-envelope ``E(s) = min(A + T s, B − T s)`` of the radii ``D`` computed at the segment's
-two ends (one batched :meth:`~dvc_pin.travel.body.MotionBounds.radii_of` for the ends
-still without radii), the tent integral with slopes ``w T``, capped by ``r_j``, summed
-with weights ``w |Δq_j|`` over each direction's joints (one geometry's ``n`` radii, for
-every direction of every piece in need at once). The elementwise operations are the provider's, in its
-order; only the sums over the joints may be ordered differently (the provider's is a
-BLAS product), so ℓ is the provider's to rounding (~1e-16 relative).
+envelope ``E(s) = min(A + T s, B − T s)`` of the radii ``D`` at the segment's ends (one
+batched :meth:`~dvc_pin.travel.body.MotionBounds.radii_of` for the ends without radii),
+the tent integral with slopes ``w T``, capped by ``r_j``, summed with weights ``w
+|Δq_j|`` over each direction's joints (for the halves of every open item ahead of the
+midpoint when skipping: neither ℓ depends on the clearances). The elementwise
+operations are the provider's, in its order; the sums over the joints may be ordered
+differently (a BLAS product there), so ℓ is the provider's to rounding (~1e-16).
 
 **Soundness.** A segment is answered certified only when no item of it is left open:
 each piece's two halves partition it, an item is a pair still open on its piece, and a
@@ -37,17 +33,20 @@ over the closed items of ``(d_a + d_b − ℓ) / 2`` (derived in the engine's mo
 **The same verdicts and counts.** Which pieces the bisection makes depends only on the
 tests of the pieces above, and a test only on its piece's ``d_a``, ``d_b`` and ℓ: for a
 segment the engine certifies, the engine (depth first) and the batch (breadth first)
-make the same tree, hence the same Eq. (1) tests, the same distance queries (all pairs
-at both ends, remembered in the endpoint cache or not, as ``CollisionResult.
-distance_queries`` counts them, plus each midpoint's open pairs) and the same clearance
-lower bound. A segment with a failing sample is not certified by either; the counts
-then differ (the engine stops at the first failing sample in depth-first order, the
-batch after the first level that holds one). The cap: a segment is handed to
-``checker.check`` (so its answer is exactly the engine's) when its Eq. (1) tests reach
-``max_evaluations`` while pieces are still open or by its end, or when a midpoint is not
-strictly inside its piece (float resolution). When the batch certifies with ``E <
-max_evaluations`` tests, the engine's running count never reached the cap: it is at
-most ``E`` at every split.
+make the same tree, hence the same Eq. (1) tests, and without skipping the same
+distance queries (all pairs at both ends, remembered or not, as ``CollisionResult.
+distance_queries`` counts them, plus each midpoint's open pairs) and clearance bound.
+A segment with a failing sample is not certified by either; the counts then differ
+(the engine stops at its first failing sample, the batch after the level holding one).
+The cap: a segment is handed to ``checker.check`` (so its answer is exactly the
+engine's) when its Eq. (1) tests reach ``max_evaluations`` while pieces are still open
+or by its end, or when a midpoint is not strictly inside its piece (float resolution).
+When the batch certifies with ``E < max_evaluations`` tests, the engine's running count
+never reached the cap.
+
+**Skipped queries** (``skip=True``): where a primitive pair's cheap bound makes both
+halves pass, coal is not asked (:mod:`dvc_pin.collision.primitive_bounds` says why the
+verdicts and Eq. (1) tests stay the engine's; the queries and clearance bounds differ).
 """
 
 from __future__ import annotations
@@ -58,6 +57,7 @@ import numpy as np
 import pinocchio as pin
 
 from dvc_pin.collision.cache import EndpointEntry
+from dvc_pin.collision.primitive_bounds import primitive_bounds
 from dvc_pin.errors import BadParameterError
 
 if TYPE_CHECKING:
@@ -69,9 +69,10 @@ BATCH_BOUNDS = ("tight", "independent")
 """The bound choices :func:`check_batch` certifies level by level (others: one by one)."""
 
 _OPEN, _FAILED, _FALLBACK = 0, 1, 2
+_SURE = 1e-12  # [m] the Eq. (1) slack a skipped coal query's halves keep (ℓ's rounding: ~1e-16)
 
 
-def check_batch(checker: CollisionChecker, q_a: Any, q_b: Any) -> np.ndarray:
+def check_batch(checker: CollisionChecker, q_a: Any, q_b: Any, *, skip: bool = True) -> np.ndarray:
     """Certify the segments ``q_a[i] → q_b[i]`` with ``checker``, all at once (see the module).
 
     Args:
@@ -80,12 +81,12 @@ def check_batch(checker: CollisionChecker, q_a: Any, q_b: Any) -> np.ndarray:
             by ``checker.check``.
         q_a: ``(B, nq)`` the segments' starts, within the joint limits.
         q_b: ``(B, nq)`` their ends.
+        skip: use the cheap bounds of primitive pairs to skip coal queries at midpoints
+            (see the module); False asks coal for every open pair at every midpoint.
 
     Returns:
         ``(B, 4)`` rows: collision-free as 0/1, Eq. (1) tests, distance queries, and the
-        certified clearance lower bound [m] (NaN unless collision-free) — the numbers
-        ``checker.check`` reports for a segment it certifies (see the module for the
-        others).
+        certified clearance lower bound [m] (NaN unless collision-free); see the module.
 
     Raises:
         BadParameterError: ``q_a`` and ``q_b`` hold different numbers of configurations.
@@ -104,7 +105,7 @@ def check_batch(checker: CollisionChecker, q_a: Any, q_b: Any) -> np.ndarray:
     plain = getattr(checker.check, "__func__", None) is CollisionChecker.check
     if not plain or checker.bound not in BATCH_BOUNDS or checker.n_channels == 0 or not len(qa):
         return _one_by_one(checker, qa, qb, np.arange(len(qa)), np.empty((len(qa), 4)))
-    return _Batch(checker, qa, qb).run()
+    return _Batch(checker, qa, qb, skip).run()
 
 
 def _checked(robot, qs: Any, name: str) -> np.ndarray:
@@ -134,7 +135,7 @@ def _one_by_one(checker, qa: np.ndarray, qb: np.ndarray, which: np.ndarray, rows
 class _Batch:
     """One batch's state: the segments' constants, counters and the open items of a level."""
 
-    def __init__(self, checker: CollisionChecker, qa: np.ndarray, qb: np.ndarray):
+    def __init__(self, checker: CollisionChecker, qa: np.ndarray, qb: np.ndarray, skip: bool = True):
         self.checker = checker
         self.qa, self.qb = qa, qb
         self.dq = qb - qa
@@ -152,6 +153,7 @@ class _Batch:
         self.tight = checker.bound == "tight"
         self.try_tight = checker.try_tight
         self.max_evaluations = checker.max_evaluations
+        self.cheap = primitive_bounds(checker) if skip else None
         self.steps = steps = np.abs(self.dq)[:, bounds.idx_q]  # (B, n) |Δq_j|
         ell = steps @ travel.independent_1.T
         if travel.has_self:
@@ -272,6 +274,33 @@ class _Batch:
         tight *= w[ni]
         ell[ni] = np.minimum(ell[ni], tight)
 
+    def _slack(self, d_a, d_b, ell, tight, where=None) -> np.ndarray:
+        """Eq. (1)'s slack ``d_a + d_b − 2 padding − ℓ``, ℓ the engine's (tight: ahead, or here)."""
+        room = d_a + d_b
+        if self.padding:
+            room -= 2.0 * self.padding
+        if not self.tight:
+            return room - ell
+        need = ell >= room
+        if self.try_tight:
+            need &= room > self.try_tight * ell
+        if tight is None:
+            ell = ell.copy()
+            if need.any():
+                self._tighten(ell, need, *where)
+            return room - ell
+        return room - np.where(need, tight, ell)
+
+    def _ell(self, it_seg, it_ch, it_piece, pc_seg, pc_s0, pc_s1, ahead=False):
+        """The config-independent ℓ, (``ahead``) the smaller of it and the tight one, and ``w``."""
+        w = (pc_s1 - pc_s0)[it_piece]
+        ell = self.root_ell[it_seg, it_ch] * w
+        if not (self.tight and ahead):
+            return ell, None, w
+        tight = ell.copy()
+        self._tighten(tight, np.ones(ell.size, dtype=bool), it_piece, it_ch, w, pc_seg, pc_s0, pc_s1)
+        return ell, tight, w
+
     # ------------------------------------------------------------------ run
     def run(self) -> np.ndarray:
         """The rows (see :func:`check_batch`)."""
@@ -284,26 +313,12 @@ class _Batch:
         it_da = self.end_d[self.end_a[it_seg], it_ch]
         it_db = self.end_d[self.end_b[it_seg], it_ch]
         pc_seg, pc_s0, pc_s1 = live, np.zeros(live.size), np.ones(live.size)
-        padding, two_t = self.padding, 2.0 * self.padding
+        it_ell, it_tight, it_w = self._ell(it_seg, it_ch, it_piece, pc_seg, pc_s0, pc_s1)
         while it_seg.size:
-            w = (pc_s1 - pc_s0)[it_piece]
-            ell = self.root_ell[it_seg, it_ch] * w
-            if self.tight:
-                room = it_da + it_db
-                if padding:
-                    room -= two_t
-                need = ell >= room
-                if self.try_tight:
-                    need &= room > self.try_tight * ell
-                if need.any():
-                    self._tighten(ell, need, it_piece, it_ch, w, pc_seg, pc_s0, pc_s1)
-            slack = it_da + it_db
-            if two_t:
-                slack -= two_t
-            slack -= ell
+            slack = self._slack(it_da, it_db, it_ell, it_tight, (it_piece, it_ch, it_w, pc_seg, pc_s0, pc_s1))
             closed = slack > 0.0
             self.evaluations += np.bincount(it_seg, minlength=self.B)
-            np.minimum.at(self.lower, it_seg[closed], 0.5 * slack[closed] + padding)
+            np.minimum.at(self.lower, it_seg[closed], 0.5 * slack[closed] + self.padding)
             keep = ~closed
             if not keep.any():
                 break
@@ -326,47 +341,67 @@ class _Batch:
             starts = np.flatnonzero(first)
             pieces = kp[starts]
             counts = np.diff(np.append(starts, kp.size))
-            seg = pc_seg[pieces]
-            chans = it_ch[keep]
-            d_mid = self._samples(seg, s_mid[pieces], chans, starts, counts)
-            # children: the open items of segments still open, on both halves
+            seg, K = pc_seg[pieces], pieces.size
             rank = np.cumsum(first) - 1
-            alive = state[it_seg[keep]] == _OPEN
-            K = pieces.size
-            k_seg, k_ch = it_seg[keep][alive], chans[alive]
-            k_rank, k_mid = rank[alive], d_mid[alive]
-            it_seg = np.concatenate([k_seg, k_seg])
-            it_ch = np.concatenate([k_ch, k_ch])
-            it_piece = np.concatenate([k_rank, k_rank + K])
-            it_da = np.concatenate([it_da[keep][alive], k_mid])
-            it_db = np.concatenate([k_mid, it_db[keep][alive]])
+            k_seg, k_ch = it_seg[keep], it_ch[keep]
             pc_seg = np.concatenate([seg, seg])
             pc_s0 = np.concatenate([pc_s0[pieces], s_mid[pieces]])
             pc_s1 = np.concatenate([s_mid[pieces], pc_s1[pieces]])
+            ell, tight, w = self._ell(np.concatenate([k_seg, k_seg]), np.concatenate([k_ch, k_ch]),
+                                      np.concatenate([rank, rank + K]), pc_seg, pc_s0, pc_s1,
+                                      self.cheap is not None)  # the skip test's: ahead
+            d_a, d_b = it_da[keep], it_db[keep]
+            d_mid = self._samples(seg, k_ch, starts, counts, s_mid[pieces], d_a, d_b, ell, tight)
+            # children: the open items of segments still open, on both halves (their ℓ known)
+            alive = np.flatnonzero(state[k_seg] == _OPEN)
+            both = np.concatenate([alive, alive + k_seg.size])
+            it_seg, it_ch = np.tile(k_seg[alive], 2), np.tile(k_ch[alive], 2)
+            it_piece = np.concatenate([rank[alive], rank[alive] + K])
+            it_da = np.concatenate([d_a[alive], d_mid[alive]])
+            it_db = np.concatenate([d_mid[alive], d_b[alive]])
+            it_ell, it_tight, it_w = ell[both], None if tight is None else tight[both], w[both]
         return self._rows()
 
-    def _samples(self, seg, s_mid, chans, starts, counts) -> np.ndarray:
-        """The open pairs' distances at each piece's midpoint; a failing one fails its segment.
-
-        One ``at_many`` call for the level where the checker's distances have one
-        (:class:`~dvc_pin.collision.distances.PairDistances`), else ``at`` per midpoint.
-        """
+    def _samples(self, seg, chans, starts, counts, s_mid, d_a, d_b, ell, tight) -> np.ndarray:
+        """Midpoint clearances (``b`` or coal's; halves' ℓ left first); a failing one fails its segment."""
         Q = self.qa[seg] + s_mid[:, None] * self.dq[seg]
-        model, data, gm, gd = self.model, self.data, self.geometry_model, self.geometry_data
-        ends = (starts + counts).tolist()
-        lists = chans.tolist()
-        per_piece = [lists[a:b] for a, b in zip(starts.tolist(), ends, strict=True)]
-        at_many = getattr(self.checker.pair_distances, "at_many", None)
-        if at_many is not None:
-            out = at_many(model, data, gm, gd, Q, per_piece)
-        else:
-            at = self.at
-            out = np.concatenate([at(model, data, gm, gd, q, np.array(c, dtype=np.intp))
-                                  for q, c in zip(Q, per_piece, strict=True)])
-        np.add.at(self.queries, seg, counts)
+        piece = np.repeat(np.arange(seg.size), counts)
+        out = np.full(chans.size, np.nan)
+        ask = np.ones(chans.size, dtype=bool)
+        if self.cheap is not None:
+            n = chans.size
+            low = ell if tight is None else tight  # ℓ is at least this
+            wanted = np.maximum(low[:n] - d_a, low[n:] - d_b) + 2.0 * self.padding + _SURE
+            b = self.cheap.at(Q, piece, chans, np.maximum(wanted, self.fail_level))
+            left = self._slack(d_a, b, ell[:n], None if tight is None else tight[:n])
+            right = self._slack(b, d_b, ell[n:], None if tight is None else tight[n:])
+            sure = (b > self.fail_level) & (np.minimum(left, right) > _SURE)
+            out[sure] = b[sure]
+            ask[sure] = False
+        asked = np.flatnonzero(ask)
+        if asked.size == chans.size:  # every item asks coal
+            lists, ends = chans.tolist(), (starts + counts).tolist()
+            out = self._coal(Q, [lists[a:b] for a, b in zip(starts.tolist(), ends, strict=True)])
+            np.add.at(self.queries, seg, counts)
+        elif asked.size:
+            n_asked = np.bincount(piece[asked], minlength=seg.size)
+            with_asked = np.flatnonzero(n_asked)
+            ends = np.cumsum(n_asked)[with_asked].tolist()
+            lists = chans[asked].tolist()
+            per_piece = [lists[b - k:b] for b, k in zip(ends, n_asked[with_asked].tolist(), strict=True)]
+            out[asked] = self._coal(Q[with_asked], per_piece)
+            np.add.at(self.queries, seg, n_asked)
         failed = seg[np.minimum.reduceat(out, starts) <= self.fail_level]
         self.state[failed] = _FAILED
         return out
+
+    def _coal(self, Q, per_piece) -> np.ndarray:
+        """The checker's clearances of ``per_piece[k]`` at ``Q[k]`` (one ``at_many`` if any)."""
+        model, data, gm, gd = self.model, self.data, self.geometry_model, self.geometry_data
+        if (at_many := getattr(self.checker.pair_distances, "at_many", None)) is not None:
+            return at_many(model, data, gm, gd, Q, per_piece)
+        return np.concatenate([self.at(model, data, gm, gd, q, np.array(c, dtype=np.intp))
+                               for q, c in zip(Q, per_piece, strict=True)])
 
     def _rows(self) -> np.ndarray:
         """The rows; the capped segments checked again one by one."""
