@@ -22,7 +22,7 @@ random whole-range UR5 paths in ``scenes/ur5_boxes.yaml`` on the meshes and on t
 (ends not known), one by one and at once:
 
     python benchmarks/bench_batch.py [--edges 2000] [--build 300/30] [--rounds 3] [--profile]
-        [--ur5 128] [--chunk 64]
+        [--ur5 128] [--chunk 512]
 
 "no skip" is the batch asking coal at every midpoint (``check_batch(..., skip=False)``);
 "batch" skips the queries the cheap primitive bounds make unneeded

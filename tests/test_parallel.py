@@ -28,7 +28,7 @@ from _threads import race
 from dvc_pin import CollisionChecker, load_robot, load_scene
 from dvc_pin.camera import PinholeCamera
 from dvc_pin.errors import ModelMismatchError
-from dvc_pin.planning import Roadmap, SerialExecutor
+from dvc_pin.planning import Roadmap, SerialExecutor, parallel
 from dvc_pin.planning.graph import candidate_pairs
 from dvc_pin.planning.parallel import certify_edges
 from dvc_pin.visibility import VisibilityChecker
@@ -81,8 +81,11 @@ def _build_on(kind, scene, checker):
 
 
 @pytest.mark.parametrize("kind", ["pool", "spawn", "threads", "dask"])
-def test_every_executor_gives_the_serial_edges_on_a_cell_edited_in_code(cell, kind):
+def test_every_executor_gives_the_serial_edges_on_a_cell_edited_in_code(cell, kind, monkeypatch):
     scene, checker, serial = cell
+    # several chunks per worker here, one chunk in the serial build: the edges must not
+    # depend on how they were cut
+    monkeypatch.setattr(parallel, "CHUNK", 16)
     built = _build_on(kind, scene, checker)
     np.testing.assert_array_equal(built.vertices, serial.vertices)
     got, want = _edges(built), _edges(serial)

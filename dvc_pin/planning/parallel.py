@@ -45,7 +45,9 @@ from dvc_pin.planning.protocols import ChecksMany, CollisionChecking, clearance_
 
 __all__ = ["CHUNK", "SerialExecutor", "certify_edges", "check_segments"]
 
-CHUNK = 64  # edges per task: fixed, so chunking never depends on the worker count
+CHUNK = 512  # edges per task (one check_many call): fixed, so chunking never depends on the worker count
+# (512: the eager 1000/100 bin build's edges took 17.8 s on 2 workers, against 24.9 s at 64,
+# 18.9 s at 1024 and 22.0 s at 2048)
 
 
 class SerialExecutor(cf.Executor):
