@@ -134,7 +134,7 @@ def test_the_batch_gives_the_per_segment_answers(cell, n, n_dense, tmp_path):
         _, checker, qa, qb = _panda_segments(n, 36, tmp_path)
     else:
         _, checker, qa, qb = _ur5_segments(n, 32, cell.split()[1])
-    batch = checker.check_many(qa, qb)  # ends not yet known
+    batch = check_batch(checker, qa, qb, skip=True)  # ends not yet known
     one = _rows_one_by_one(checker, qa, qb)
     free = _assert_agree(batch, one)
     _assert_same(check_batch(checker, qa, qb, skip=False), one)
@@ -144,7 +144,9 @@ def test_the_batch_gives_the_per_segment_answers(cell, n, n_dense, tmp_path):
         assert (one[free, 2] - batch[free, 2]).sum() > 0.3 * midpoints.sum()
     if primitive_bounds(checker) is None:  # meshes (the cascade): the same queries and bounds
         _assert_same(batch, one)
-    np.testing.assert_array_equal(checker.check_many(qa, qb), batch)  # ends known: same rows
+    np.testing.assert_array_equal(check_batch(checker, qa, qb, skip=True), batch)  # ends known: same rows
+    small = check_batch(checker, qa[:10], qb[:10])  # a small batch does not skip: check's rows
+    _assert_same(small, one[:10])
     for i in np.flatnonzero(free)[:n_dense]:
         if cell == "ur5 mesh":  # exact mesh distances cost ~0.3 ms a pair: coal's exact collision test
             assert _dense_free(checker, qa[i], qb[i]), (qa[i], qb[i])

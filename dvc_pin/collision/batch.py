@@ -69,10 +69,11 @@ BATCH_BOUNDS = ("tight", "independent")
 """The bound choices :func:`check_batch` certifies level by level (others: one by one)."""
 
 _OPEN, _FAILED, _FALLBACK = 0, 1, 2
+SKIP_FROM = 256  # below: no skipping (ms/edge, skip/not: 0.97/0.82 at 64, 0.75/0.80 at 512)
 _SURE = 1e-12  # [m] the Eq. (1) slack a skipped coal query's halves keep (ℓ's rounding: ~1e-16)
 
 
-def check_batch(checker: CollisionChecker, q_a: Any, q_b: Any, *, skip: bool = True) -> np.ndarray:
+def check_batch(checker: CollisionChecker, q_a: Any, q_b: Any, *, skip: bool | None = None) -> np.ndarray:
     """Certify the segments ``q_a[i] → q_b[i]`` with ``checker``, all at once (see the module).
 
     Args:
@@ -82,7 +83,8 @@ def check_batch(checker: CollisionChecker, q_a: Any, q_b: Any, *, skip: bool = T
         q_a: ``(B, nq)`` the segments' starts, within the joint limits.
         q_b: ``(B, nq)`` their ends.
         skip: use the cheap bounds of primitive pairs to skip coal queries at midpoints
-            (see the module); False asks coal for every open pair at every midpoint.
+            (see the module); False asks coal for every open pair at every midpoint;
+            None (default): skip when the batch holds at least :data:`SKIP_FROM` segments.
 
     Returns:
         ``(B, 4)`` rows: collision-free as 0/1, Eq. (1) tests, distance queries, and the
@@ -105,7 +107,7 @@ def check_batch(checker: CollisionChecker, q_a: Any, q_b: Any, *, skip: bool = T
     plain = getattr(checker.check, "__func__", None) is CollisionChecker.check
     if not plain or checker.bound not in BATCH_BOUNDS or checker.n_channels == 0 or not len(qa):
         return _one_by_one(checker, qa, qb, np.arange(len(qa)), np.empty((len(qa), 4)))
-    return _Batch(checker, qa, qb, skip).run()
+    return _Batch(checker, qa, qb, len(qa) >= SKIP_FROM if skip is None else skip).run()
 
 
 def _checked(robot, qs: Any, name: str) -> np.ndarray:
