@@ -8,6 +8,7 @@ import coal
 import numpy as np
 import pinocchio as pin
 import pytest
+from _dense import dense_min_distance
 from _geometry import (
     configurations_in_volume,
     dyadic_piece,
@@ -186,15 +187,6 @@ def test_sound_against_dense_sampling_ur5_among_boxes_with_self_collision():
     assert free >= 40 and confirmed >= 20, (free, not_free, confirmed)
 
 
-def _dense_min_distance(checker, q_a, q_b, n=1001):
-    model, data, gm, gd = checker.model, checker.data, checker.geometry_model, checker.geometry_data
-    lowest = np.inf
-    for s in np.linspace(0.0, 1.0, n):
-        pin.computeDistances(model, data, gm, gd, q_a + s * (q_b - q_a))
-        lowest = min(lowest, min(r.min_distance for r in gd.distanceResults))
-    return lowest
-
-
 @pytest.mark.parametrize(
     ("scene_name", "geometry", "n_segments", "n_samples"),
     [("bin_picking", "mesh", 25, 1001), ("ur5_boxes", "hull", 25, 1001), ("ur5_boxes", "mesh", 5, 301)],
@@ -219,7 +211,7 @@ def test_the_certified_clearance_bound_holds_along_the_motion(scene_name, geomet
         if not result.collision_free:
             assert np.isnan(result.clearance_lower_bound)
             continue
-        dense = _dense_min_distance(checker, q_a, q_b, n_samples)
+        dense = dense_min_distance(checker, q_a, q_b, n_samples)
         assert 0.0 < result.clearance_lower_bound <= dense + 1e-12, (q_a, q_b)
         assert result.clearance_lower_bound <= result.min_sampled_clearance
         checked += 1

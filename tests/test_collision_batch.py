@@ -14,6 +14,7 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 import pytest
+from _dense import dense_min_distance
 from _geometry import configurations_in_volume
 from _threads import race
 
@@ -42,10 +43,8 @@ def _bin_segments(n, seed):
     return scene, checker, qs[::2], qs[1::2]
 
 
-def _ur5_segments(n, seed, geometry):
-    scene = load_scene("ur5_boxes")
-    robot = scene.robot
-    checker = CollisionChecker(robot, scene, self_collision=True, geometry=geometry)
+def _free_segments(robot, checker, seed, n):
+    """``n`` segments from random configurations to a nearby one (σ 0.5 rad), both ends free."""
     rng = np.random.default_rng(seed)
     qa, qb = [], []
     while len(qa) < n:
@@ -54,7 +53,14 @@ def _ur5_segments(n, seed, geometry):
         if checker.is_valid(a) and checker.is_valid(b):
             qa.append(a)
             qb.append(b)
-    return scene, checker, np.array(qa), np.array(qb)
+    return np.array(qa), np.array(qb)
+
+
+def _ur5_segments(n, seed, geometry):
+    scene = load_scene("ur5_boxes")
+    robot = scene.robot
+    checker = CollisionChecker(robot, scene, self_collision=True, geometry=geometry)
+    return (scene, checker, *_free_segments(robot, checker, seed, n))
 
 
 def _panda_segments(n, seed, folder):
@@ -75,15 +81,7 @@ obstacles:
     scene = load_scene(path)
     robot = scene.robot
     checker = CollisionChecker(robot, scene, self_collision=False)  # no SRDF for this model
-    rng = np.random.default_rng(seed)
-    qa, qb = [], []
-    while len(qa) < n:
-        a = robot.random_configuration(rng)
-        b = np.clip(a + rng.normal(0, 0.5, robot.nq), robot.lower, robot.upper)
-        if checker.is_valid(a) and checker.is_valid(b):
-            qa.append(a)
-            qb.append(b)
-    return scene, checker, np.array(qa), np.array(qb)
+    return (scene, checker, *_free_segments(robot, checker, seed, n))
 
 
 def _dense_free(checker, q_a, q_b, n=2001):
@@ -93,14 +91,6 @@ def _dense_free(checker, q_a, q_b, n=2001):
                    for s in np.linspace(0.0, 1.0, n))
 
 
-def _dense_min_distance(checker, q_a, q_b, n=2001):
-    """The smallest exact pair distance at ``n`` evenly spaced configurations [m]."""
-    model, data, gm, gd = checker.model, checker.data, checker.geometry_model, checker.geometry_data
-    lowest = np.inf
-    for s in np.linspace(0.0, 1.0, n):
-        pin.computeDistances(model, data, gm, gd, q_a + s * (q_b - q_a))
-        lowest = min(lowest, min(r.min_distance for r in gd.distanceResults))
-    return lowest
 
 
 def _assert_same(batch, one):
@@ -151,7 +141,7 @@ def test_the_batch_gives_the_per_segment_answers(cell, n, n_dense, tmp_path):
         if cell == "ur5 mesh":  # exact mesh distances cost ~0.3 ms a pair: coal's exact collision test
             assert _dense_free(checker, qa[i], qb[i]), (qa[i], qb[i])
         else:  # the certified clearance bound holds at every dense sample, hence distances > 0
-            assert 0.0 < batch[i, 3] <= _dense_min_distance(checker, qa[i], qb[i]) + 1e-12, (qa[i], qb[i])
+            assert 0.0 < batch[i, 3] <= dense_min_distance(checker, qa[i], qb[i]) + 1e-12, (qa[i], qb[i])
 
 
 @pytest.mark.parametrize(
