@@ -1,12 +1,13 @@
 """Many segments certified at once (dvc_pin/collision/batch.py) against the per-segment check.
 
-For every segment the per-segment check certifies, the batch must report the same
-verdict and Eq. (1) tests, and without skipping (``skip=False``) the same distance
-queries and clearance lower bound; for every other, "not certified". Skipping coal
-where the cheap primitive bounds suffice asks fewer queries, and its clearance bounds
-pass a dense re-check on the checker's own geometry (as every certified segment must);
-capped segments get the per-segment answer exactly; threads and ``check_segments``
-give the same rows.
+Without the cheap bounds (``skip=False``), for every segment the per-segment check
+certifies, the batch must report the same verdict, Eq. (1) tests, distance queries and
+clearance lower bound; for every other, "not certified". With them (``skip=True``, in
+place of coal where clear of the failure level), the same verdicts, at least as many
+Eq. (1) tests (a tree holding the engine's), far fewer queries, and clearance bounds
+that pass a dense re-check on the checker's own geometry (as every certified segment
+must); capped segments get the per-segment answer exactly; threads and
+``check_segments`` give the same rows.
 """
 
 from __future__ import annotations
@@ -104,11 +105,11 @@ def _assert_same(batch, one):
 
 
 def _assert_agree(batch, one):
-    """Same verdicts; for the certified, the same Eq. (1) tests and no more distance queries."""
+    """Same verdicts; for the certified, no fewer Eq. (1) tests and no more distance queries."""
     np.testing.assert_array_equal(batch[:, 0], one[:, 0])
     free = one[:, 0] == 1
-    np.testing.assert_array_equal(batch[free, 1], one[free, 1])
-    assert (batch[free, 2] <= one[free, 2]).all()
+    assert (batch[free, 1] >= one[free, 1]).all()  # the batch's tree holds the engine's
+    assert batch[free, 2].sum() <= one[free, 2].sum()
     assert (batch[free, 3] > 0.0).all() and np.isnan(batch[~free, 3]).all()
     return free
 
@@ -129,9 +130,9 @@ def test_the_batch_gives_the_per_segment_answers(cell, n, n_dense, tmp_path):
     free = _assert_agree(batch, one)
     _assert_same(check_batch(checker, qa, qb, skip=False), one)
     assert 0 < free.sum() < n, free.sum()  # both kinds of verdict occur
-    if cell in ("bin", "panda"):  # primitives: the cheap bounds skip many queries at midpoints
+    if cell in ("bin", "panda"):  # primitives: the cheap bounds replace most queries at midpoints
         midpoints = one[free, 2] - 2 * checker.n_channels
-        assert (one[free, 2] - batch[free, 2]).sum() > 0.3 * midpoints.sum()
+        assert (one[free, 2] - batch[free, 2]).sum() > 0.8 * midpoints.sum()
     if primitive_bounds(checker) is None:  # meshes (the cascade): the same queries and bounds
         _assert_same(batch, one)
     np.testing.assert_array_equal(check_batch(checker, qa, qb, skip=True), batch)  # ends known: same rows
@@ -222,7 +223,7 @@ def test_other_bounds_and_subclasses_are_checked_one_by_one():
 
 
 def test_threads_give_the_serial_rows_and_check_segments_uses_the_batch():
-    _, checker, qa, qb = _bin_segments(48, 36)
+    _, checker, qa, qb = _bin_segments(64, 36)  # halves of SKIP_FROM segments or more: same regime
     serial = CollisionChecker(checker.robot, checker.scene).check_many(qa, qb)
     got: dict[int, np.ndarray] = {}
 
@@ -265,7 +266,7 @@ def test_distances_at_many_configurations_are_those_at_each(cell):
 
 
 def test_a_roadmap_build_keeps_the_edges_it_kept_one_by_one():
-    """The build's chunks go through check_many: the same edges, counts and clearance bounds."""
+    """The build's chunks go through check_many: the same edges; certified clearance bounds."""
     from dvc_pin.planning import Roadmap
 
     class OneByOne(CollisionChecker):
@@ -281,6 +282,7 @@ def test_a_roadmap_build_keeps_the_edges_it_kept_one_by_one():
     batch, one = edges[CollisionChecker], edges[OneByOne]
     assert batch.keys() == one.keys() and len(one) > 20
     for e, d in one.items():
-        assert batch[e]["evaluations"] == d["evaluations"]
-        assert batch[e]["distance_queries"] <= d["distance_queries"]
+        assert batch[e]["evaluations"] >= d["evaluations"]  # a tree holding the engine's
         assert batch[e]["clearance_lower_bound"] > 0.0
+    queries = [(batch[e]["distance_queries"], d["distance_queries"]) for e, d in one.items()]
+    assert sum(q for q, _ in queries) < sum(q for _, q in queries)  # the cheap bounds in place of coal

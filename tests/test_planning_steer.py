@@ -314,11 +314,10 @@ def test_batched_collision_verdicts_are_those_of_check_one_by_one(cell):
             continue
         free += 1
         assert isinstance(verdict, BatchVerdict) and verdict.collision_free
-        # the same bisection tree; the batch may skip coal queries where a cheap primitive
-        # bound already passes (collision/primitive_bounds.py), so its clearance lower bound
-        # is another certified one: positive, and below what check's samples saw
-        assert verdict.evaluations == one.evaluations
-        assert verdict.distance_queries <= one.distance_queries
+        # on a large batch, cheap primitive bounds stand in for coal at midpoints
+        # (collision/primitive_bounds.py): a bisection tree holding check's, and another
+        # certified clearance lower bound: positive, and below what check's samples saw
+        assert verdict.evaluations >= one.evaluations
         low = clearance_lower_bound(verdict)
         assert 0.0 < low <= one.min_sampled_clearance + 1e-12
     assert certified == free and 0 < free < len(edges) - 1  # both kinds present
@@ -332,12 +331,11 @@ def test_a_query_batching_its_collision_checks_returns_the_same_certified_path(c
     one_by_one = Query(pickle.loads(pickle.dumps(tiny)), *args, max_time=60.0, batch_collision=False).run()
     _assert_dense(cell, batched)
     assert batched.nodes == one_by_one.nodes and batched.dijkstra_calls == one_by_one.dijkstra_calls
-    # the same verdicts and Eq. (1) tests; the batch may skip coal queries a cheap primitive
-    # bound makes unneeded, so fewer queries and another certified clearance bound
+    # the same verdicts; on a large batch cheap primitive bounds stand in for coal at
+    # midpoints, so no fewer Eq. (1) tests and another certified clearance bound
     for mine, theirs in zip(batched.edge_collision, one_by_one.edge_collision, strict=True):
-        assert (mine.collision_free, mine.evaluations, mine.when) == (
-            theirs.collision_free, theirs.evaluations, theirs.when)
-        assert mine.distance_queries <= theirs.distance_queries
+        assert (mine.collision_free, mine.when) == (theirs.collision_free, theirs.when)
+        assert mine.evaluations >= theirs.evaluations
         assert mine.clearance_lower_bound > 0.0
         if theirs.result is not None:  # checked during the query: what check's samples saw
             assert mine.clearance_lower_bound <= theirs.result.min_sampled_clearance + 1e-12

@@ -16,10 +16,9 @@ times the segment's config-independent ℓ (``min(C_1 |Δq|, C_2 |Δq|)``,
 envelope ``E(s) = min(A + T s, B − T s)`` of the radii ``D`` at the segment's ends (one
 batched :meth:`~dvc_pin.travel.body.MotionBounds.radii_of` for the ends without radii),
 the tent integral with slopes ``w T``, capped by ``r_j``, summed with weights ``w
-|Δq_j|`` over each direction's joints (for the halves of every open item ahead of the
-midpoint when skipping: neither ℓ depends on the clearances). The elementwise
-operations are the provider's, in its order; the sums over the joints may be ordered
-differently (a BLAS product there), so ℓ is the provider's to rounding (~1e-16).
+|Δq_j|`` over each direction's joints. The elementwise operations are the provider's,
+in its order; the sums over the joints may be ordered differently (a BLAS product
+there), so ℓ is the provider's to rounding (~1e-16).
 
 **Soundness.** A segment is answered certified only when no item of it is left open:
 each piece's two halves partition it, an item is a pair still open on its piece, and a
@@ -30,10 +29,10 @@ lower bounds (the checker's own), and a segment with an end or a midpoint at or 
 ``padding + tolerance`` is not certified. The clearance lower bound is the minimum
 over the closed items of ``(d_a + d_b − ℓ) / 2`` (derived in the engine's module).
 
-**The same verdicts and counts.** Which pieces the bisection makes depends only on the
-tests of the pieces above, and a test only on its piece's ``d_a``, ``d_b`` and ℓ: for a
-segment the engine certifies, the engine (depth first) and the batch (breadth first)
-make the same tree, hence the same Eq. (1) tests, and without skipping the same
+**The same verdicts and counts** (``skip=False``). Which pieces the bisection makes
+depends only on the tests of the pieces above, and a test only on its piece's ``d_a``,
+``d_b`` and ℓ: for a segment the engine certifies, the engine (depth first) and the
+batch (breadth first) make the same tree, hence the same Eq. (1) tests, the same
 distance queries (all pairs at both ends, remembered or not, as ``CollisionResult.
 distance_queries`` counts them, plus each midpoint's open pairs) and clearance bound.
 A segment with a failing sample is not certified by either; the counts then differ
@@ -44,9 +43,23 @@ or by its end, or when a midpoint is not strictly inside its piece (float resolu
 When the batch certifies with ``E < max_evaluations`` tests, the engine's running count
 never reached the cap.
 
-**Skipped queries** (``skip=True``): where a primitive pair's cheap bound makes both
-halves pass, coal is not asked (:mod:`dvc_pin.collision.primitive_bounds` says why the
-verdicts and Eq. (1) tests stay the engine's; the queries and clearance bounds differ).
+**Cheap bounds in place of coal** (``skip=True``, the default from :data:`SKIP_FROM`
+segments). At a midpoint, a primitive pair's cheap clearance ``c``
+(:mod:`dvc_pin.collision.primitive_bounds`: at most the checker's clearance ``d``
+there) is used in place of coal's whenever ``c > padding + tolerance``; coal is asked
+only for the other open pairs. Every Eq. (1) test is then made with lower bounds of the
+distances at its piece's ends, which is all the engine's proof needs: the certificate
+stays sound. Against the engine: a test passes only if it passes with the larger ``d``
+(``room`` grows with ``d``; the tight ℓ is tried wherever it was, ``room > try_tight ·
+ℓ`` holding still), so every piece the engine splits the batch splits too — its tree
+holds the engine's, with every midpoint the engine samples. A sample the engine fails
+(``d ≤ padding + tolerance``) has ``c ≤ d``, so the batch asks coal there and fails it
+too. So the engine's refusals are the batch's; a segment the engine certifies the
+batch certifies, unless an extra sample has coal's clearance within ``tolerance`` of
+the padding (the engine proved the distance above it): refused, or the cap is reached
+(``check`` answers). Eq. (1) tests: at least the engine's; distance queries: far fewer;
+the clearance lower bound: another certified one. Bin cell build edges, 512 a call:
+47.5 → 0.4 coal queries at midpoints, 281 → 294 tests, 0.41 → 0.22 CPU ms per edge.
 """
 
 from __future__ import annotations
@@ -69,8 +82,7 @@ BATCH_BOUNDS = ("tight", "independent")
 """The bound choices :func:`check_batch` certifies level by level (others: one by one)."""
 
 _OPEN, _FAILED, _FALLBACK = 0, 1, 2
-SKIP_FROM = 256  # below: no skipping (ms/edge, skip/not: 0.97/0.82 at 64, 0.75/0.80 at 512)
-_SURE = 1e-12  # [m] the Eq. (1) slack a skipped coal query's halves keep (ℓ's rounding: ~1e-16)
+SKIP_FROM = 32  # below, coal only (ms/edge cheap/coal: .80/.65 at 16, .52/.52 at 32, .35/.46 at 64)
 
 
 def check_batch(checker: CollisionChecker, q_a: Any, q_b: Any, *, skip: bool | None = None) -> np.ndarray:
@@ -82,9 +94,10 @@ def check_batch(checker: CollisionChecker, q_a: Any, q_b: Any, *, skip: bool | N
             by ``checker.check``.
         q_a: ``(B, nq)`` the segments' starts, within the joint limits.
         q_b: ``(B, nq)`` their ends.
-        skip: use the cheap bounds of primitive pairs to skip coal queries at midpoints
-            (see the module); False asks coal for every open pair at every midpoint;
-            None (default): skip when the batch holds at least :data:`SKIP_FROM` segments.
+        skip: use the cheap bounds of primitive pairs in place of coal queries at
+            midpoints (see the module); False asks coal for every open pair at every
+            midpoint; None (default): use them when the batch holds at least
+            :data:`SKIP_FROM` segments.
 
     Returns:
         ``(B, 4)`` rows: collision-free as 0/1, Eq. (1) tests, distance queries, and the
@@ -276,8 +289,8 @@ class _Batch:
         tight *= w[ni]
         ell[ni] = np.minimum(ell[ni], tight)
 
-    def _slack(self, d_a, d_b, ell, tight, where=None) -> np.ndarray:
-        """Eq. (1)'s slack ``d_a + d_b − 2 padding − ℓ``, ℓ the engine's (tight: ahead, or here)."""
+    def _slack(self, d_a, d_b, ell, where) -> np.ndarray:
+        """Eq. (1)'s slack ``d_a + d_b − 2 padding − ℓ``, ℓ the engine's (the tight one where it tries it)."""
         room = d_a + d_b
         if self.padding:
             room -= 2.0 * self.padding
@@ -286,22 +299,15 @@ class _Batch:
         need = ell >= room
         if self.try_tight:
             need &= room > self.try_tight * ell
-        if tight is None:
+        if need.any():
             ell = ell.copy()
-            if need.any():
-                self._tighten(ell, need, *where)
-            return room - ell
-        return room - np.where(need, tight, ell)
+            self._tighten(ell, need, *where)
+        return room - ell
 
-    def _ell(self, it_seg, it_ch, it_piece, pc_seg, pc_s0, pc_s1, ahead=False):
-        """The config-independent ℓ, (``ahead``) the smaller of it and the tight one, and ``w``."""
+    def _ell(self, it_seg, it_ch, it_piece, pc_seg, pc_s0, pc_s1):
+        """The items' config-independent ℓ, and their pieces' shares ``w`` of their segments."""
         w = (pc_s1 - pc_s0)[it_piece]
-        ell = self.root_ell[it_seg, it_ch] * w
-        if not (self.tight and ahead):
-            return ell, None, w
-        tight = ell.copy()
-        self._tighten(tight, np.ones(ell.size, dtype=bool), it_piece, it_ch, w, pc_seg, pc_s0, pc_s1)
-        return ell, tight, w
+        return self.root_ell[it_seg, it_ch] * w, w
 
     # ------------------------------------------------------------------ run
     def run(self) -> np.ndarray:
@@ -315,9 +321,9 @@ class _Batch:
         it_da = self.end_d[self.end_a[it_seg], it_ch]
         it_db = self.end_d[self.end_b[it_seg], it_ch]
         pc_seg, pc_s0, pc_s1 = live, np.zeros(live.size), np.ones(live.size)
-        it_ell, it_tight, it_w = self._ell(it_seg, it_ch, it_piece, pc_seg, pc_s0, pc_s1)
+        it_ell, it_w = self._ell(it_seg, it_ch, it_piece, pc_seg, pc_s0, pc_s1)
         while it_seg.size:
-            slack = self._slack(it_da, it_db, it_ell, it_tight, (it_piece, it_ch, it_w, pc_seg, pc_s0, pc_s1))
+            slack = self._slack(it_da, it_db, it_ell, (it_piece, it_ch, it_w, pc_seg, pc_s0, pc_s1))
             closed = slack > 0.0
             self.evaluations += np.bincount(it_seg, minlength=self.B)
             np.minimum.at(self.lower, it_seg[closed], 0.5 * slack[closed] + self.padding)
@@ -349,11 +355,10 @@ class _Batch:
             pc_seg = np.concatenate([seg, seg])
             pc_s0 = np.concatenate([pc_s0[pieces], s_mid[pieces]])
             pc_s1 = np.concatenate([s_mid[pieces], pc_s1[pieces]])
-            ell, tight, w = self._ell(np.concatenate([k_seg, k_seg]), np.concatenate([k_ch, k_ch]),
-                                      np.concatenate([rank, rank + K]), pc_seg, pc_s0, pc_s1,
-                                      self.cheap is not None)  # the skip test's: ahead
+            ell, w = self._ell(np.concatenate([k_seg, k_seg]), np.concatenate([k_ch, k_ch]),
+                               np.concatenate([rank, rank + K]), pc_seg, pc_s0, pc_s1)
             d_a, d_b = it_da[keep], it_db[keep]
-            d_mid = self._samples(seg, k_ch, starts, counts, s_mid[pieces], d_a, d_b, ell, tight)
+            d_mid = self._samples(seg, k_ch, starts, counts, s_mid[pieces])
             # children: the open items of segments still open, on both halves (their ℓ known)
             alive = np.flatnonzero(state[k_seg] == _OPEN)
             both = np.concatenate([alive, alive + k_seg.size])
@@ -361,23 +366,21 @@ class _Batch:
             it_piece = np.concatenate([rank[alive], rank[alive] + K])
             it_da = np.concatenate([d_a[alive], d_mid[alive]])
             it_db = np.concatenate([d_mid[alive], d_b[alive]])
-            it_ell, it_tight, it_w = ell[both], None if tight is None else tight[both], w[both]
+            it_ell, it_w = ell[both], w[both]
         return self._rows()
 
-    def _samples(self, seg, chans, starts, counts, s_mid, d_a, d_b, ell, tight) -> np.ndarray:
-        """Midpoint clearances (``b`` or coal's; halves' ℓ left first); a failing one fails its segment."""
+    def _samples(self, seg, chans, starts, counts, s_mid) -> np.ndarray:
+        """Midpoint clearances: a cheap bound where above the failure level, else coal's.
+
+        A failing one (coal's at or below ``padding + tolerance``) fails its segment.
+        """
         Q = self.qa[seg] + s_mid[:, None] * self.dq[seg]
         piece = np.repeat(np.arange(seg.size), counts)
         out = np.full(chans.size, np.nan)
         ask = np.ones(chans.size, dtype=bool)
         if self.cheap is not None:
-            n = chans.size
-            low = ell if tight is None else tight  # ℓ is at least this
-            wanted = np.maximum(low[:n] - d_a, low[n:] - d_b) + 2.0 * self.padding + _SURE
-            b = self.cheap.at(Q, piece, chans, np.maximum(wanted, self.fail_level))
-            left = self._slack(d_a, b, ell[:n], None if tight is None else tight[:n])
-            right = self._slack(b, d_b, ell[n:], None if tight is None else tight[n:])
-            sure = (b > self.fail_level) & (np.minimum(left, right) > _SURE)
+            b = self.cheap.at(Q, piece, chans, self.fail_level)
+            sure = b > self.fail_level
             out[sure] = b[sure]
             ask[sure] = False
         asked = np.flatnonzero(ask)

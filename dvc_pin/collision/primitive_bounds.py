@@ -1,11 +1,11 @@
 r"""Cheap lower bounds on the distances of primitive pairs, for many configurations at once.
 
-:func:`~dvc_pin.collision.batch.check_batch` asks coal for a pair's distance at a
-bisection midpoint only to learn whether the two halves pass Eq. (1). Where a bound
-computed in a few array operations over all midpoints of a level already makes both
-halves pass, the coal query is not needed; this module gives that bound for pairs of
-convex primitives (boxes, cylinders, spheres, capsules, and a half-space with any of
-them); every other pair gets ``−inf`` (never skipped).
+At a bisection midpoint, :func:`~dvc_pin.collision.batch.check_batch` needs a lower
+bound of each open pair's distance, not the distance itself. A bound computed in a
+few array operations over all midpoints of a level serves where it is clear of the
+failure level, and saves a coal query (~3 µs from Python); this module gives it for
+pairs of convex primitives (boxes, cylinders, spheres, capsules, and a half-space with
+any of them); every other pair gets ``−inf`` (coal is asked).
 
 **The separating-axis bound.** A box, cylinder, sphere or capsule is a Minkowski sum,
 centred at ``c`` with rotation ``R``, of a box of half-extents ``e`` (the box), a
@@ -42,27 +42,15 @@ than the nearest one; a closed-form distance is exact to rounding, which ``ε``
 covers), and ``f`` increases, ``f(b) − rounding − ε ≤ f(d) − rounding``: the cheap
 clearance is at most the checker's, hence a lower bound of the true distance.
 
-**Skipping coal queries in the batch** (:func:`~dvc_pin.collision.batch.check_batch`,
-``skip=True``). At the midpoint ``m`` of a piece ``[a, b]`` where a pair is still open,
-the two halves' ℓ do not depend on ``d_m`` (the config-independent ℓ is the piece
-share times the segment's; the tight one comes from the radii envelope of the segment's
-ends), only *whether* the engine uses the tight one does (``room = d_a + d_m − 2
-padding`` against ℓ, and ``try_tight``). The batch computes both halves' ℓ before the
-midpoint, gets the cheap bound ``c`` there and, when ``c > padding + tolerance`` and
-both halves pass Eq. (1) with ``d_m = c`` by the very test the next level applies (by
-1e-12 m, above the ~1e-16 rounding of ℓ), does not ask coal and uses ``d_m = c``;
-otherwise it asks coal and uses coal's clearance ``d`` alone.
-
-*The tree is the engine's.* The engine uses ``d ≥ c`` (above). A half's test is
-monotone in ``d_m``: if it passes with ``c`` and ``room(d) > ℓ_independent``, it passes
-with ``d`` whatever ℓ is used; otherwise ``room(c) ≤ room(d) ≤ ℓ_independent``, so it
-passed with ``c`` only through the tight ℓ, which it still uses at ``d`` (``room(d) >
-room(c) > try_tight · ℓ``), with more room. So the engine closes both halves too, and
-where coal is asked the batch's ``d_m`` is the engine's: the same pieces, Eq. (1)
-tests and verdicts. The distance queries are fewer, and a certified clearance lower
-bound (the minimum of ``(d_a + d_b − ℓ) / 2``) may differ either way — a smaller
-``d_m`` may call for the tight ℓ, which is smaller — but every ``d`` and ℓ in it is
-sound, so it is still a lower bound (tested against dense sampling).
+**In place of coal queries in the batch** (:func:`~dvc_pin.collision.batch.check_batch`,
+``skip=True``). At the midpoint of a piece where a pair is still open, the batch uses
+the cheap clearance ``c`` in place of coal's whenever ``c > padding + tolerance`` (then
+coal's ``d ≥ c`` is above the failure level too), and asks coal otherwise. Since ``c``
+is a lower bound of the distance, every Eq. (1) test made with it is sound; since ``c
+≤ d`` and a test passes only if it passes with the larger ``d``, the batch's bisection
+tree holds the engine's: the batch's module says what that keeps (the verdicts) and
+what it changes (more Eq. (1) tests, far fewer queries, another certified clearance
+lower bound).
 """
 
 from __future__ import annotations
@@ -196,9 +184,11 @@ class PrimitiveBounds:
         if not use.any():
             return out
         X = self.placements(qs)
+        G = self.kind.size
+        X = X.reshape(3, 4, -1)  # (3, 4, N G): a pose picked by one index, samples stay last
         if wanted is not None:
-            c = channels
-            delta = X[:, 3, sample, self.second[c]] - X[:, 3, sample, self.first[c]]
+            c, t, at = channels, X[:, 3], sample * G
+            delta = np.take(t, at + self.second[c], axis=1) - np.take(t, at + self.first[c], axis=1)
             reach = np.maximum(wanted, 0.0) + self.inner_sum[c]
             use &= self.half[c] | (_dot(delta, delta) > reach * reach)
         use = np.flatnonzero(use)
@@ -208,12 +198,12 @@ class PrimitiveBounds:
         h = np.flatnonzero(half)
         if h.size:
             kh, ah, bh = k[h], a[h], b[h]
-            X_a, X_b = X[:, :, kh, ah], X[:, :, kh, bh]
+            X_a, X_b = np.take(X, kh * G + ah, axis=2), np.take(X, kh * G + bh, axis=2)
             raw[h] = self._to_halfspace(X_a[:, :3], X_a[:, 3], X_b[:, :3], X_b[:, 3], ah, bh)
         s = np.flatnonzero(~half)
         if s.size:
             ks, as_, bs = k[s], a[s], b[s]
-            X_a, X_b = X[:, :, ks, as_], X[:, :, ks, bs]
+            X_a, X_b = np.take(X, ks * G + as_, axis=2), np.take(X, ks * G + bs, axis=2)
             raw[s] = self._solids(X_a[:, :3], X_a[:, 3], X_b[:, :3], X_b[:, 3], as_, bs)
         raw -= 1e-9 + 1e-12 * self.scale[c]
         out[use] = raw - (self.gap[c] / np.maximum(raw, SQRT_GJK_GAP) + self.rounding[c])
@@ -280,7 +270,7 @@ def primitive_bounds(checker) -> PrimitiveBounds | None:
 
     None unless the checker's clearances are :class:`PairDistances` (not the mesh
     cascade), every joint is 1-dof revolute or prismatic, and at least half of the pairs
-    are primitive (fewer skip too few queries to pay for the bounds).
+    are primitive (fewer save too few queries to pay for the bounds).
     """
     found = checker.__dict__.get("_primitive_bounds", False)
     if found is False:

@@ -8,14 +8,13 @@ level by level, several times cheaper per edge than ``check`` one by one),
 :func:`certify_collisions` first hands it every edge of the path's visible prefix not
 yet certified, in one call. Its rows are, for each segment it certifies, the numbers
 ``check`` reports (verdict, Eq. (1) tests, distance queries, clearance lower bound; on a
-batch of :data:`~dvc_pin.collision.batch.SKIP_FROM` segments or more, possibly fewer
+batch of :data:`~dvc_pin.collision.batch.SKIP_FROM` segments or more, more tests, fewer
 queries and another certified bound), so a certified row is recorded as the query's
 verdict (a :class:`BatchVerdict`) as ``check``'s would be. A row not certified is not
-recorded: the edge-by-edge loop then
-calls ``check`` on the first such edge, which gives the same verdict with its witness
-and reason, and rejects it. So the verdicts, and which edge is rejected, are those of
-the edge-by-edge checks; only edges after a failing one may be certified sooner (their
-verdicts are kept, as a later path may use them).
+recorded: the edge-by-edge loop then calls ``check`` on the first such edge, whose
+verdict, witness and reason are the ones used. So the verdicts, and which edge is
+rejected, are those of the edge-by-edge checks; only edges after a failing one may be
+certified sooner (their verdicts are kept, as a later path may use them).
 """
 
 from __future__ import annotations
