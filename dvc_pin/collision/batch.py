@@ -379,7 +379,7 @@ class _Batch:
         out = np.full(chans.size, np.nan)
         ask = np.ones(chans.size, dtype=bool)
         if self.cheap is not None:
-            b = self.cheap.at(Q, piece, chans, self.fail_level)
+            b = self.cheap.at(Q, piece, chans)
             sure = b > self.fail_level
             out[sure] = b[sure]
             ask[sure] = False

@@ -105,7 +105,6 @@ class PrimitiveBounds:
         self.own = e + (r + rho)[:, None]  # h of a solid's own axes x, y, z
         self.own[:, 2] += L - rho
         self.params_t, self.own_t = self.params.T.copy(), self.own.T.copy()
-        self.inner = r + e.min(axis=1) + np.minimum(L, rho)  # [m] an inscribed ball's radius
         self.parent = np.array([g.parentJoint for g in objects], dtype=np.intp)
         self.local = np.array([g.placement.homogeneous for g in objects]).reshape(-1, 4, 4)
         a, b = (np.array([p[i] for p in pairs], dtype=np.intp) for i in (0, 1))
@@ -118,13 +117,16 @@ class PrimitiveBounds:
         self.gap, self.rounding = distances.gjk_gap, distances.rounding
         size = np.abs(self.params).sum(axis=1) + np.abs(self.local[:, :3, 3]).sum(axis=1)
         self.scale = size[a] + size[b] + 10.0  # [m] the numbers' size (10 m: the centres)
-        self.inner_sum = self.inner[a] + self.inner[b]
         moving = self.parent > 0
         self.moving, self.fixed = np.flatnonzero(moving), np.flatnonzero(~moving)
         affine = self.local[:, :3].transpose(1, 2, 0)  # (3, 4, G) [R | t] in the parent joint
         self.fixed_pose = affine[:, :, self.fixed].copy()  # in the world
         self.moving_pose = affine[:, :, self.moving].copy()
         self.moving_parent = self.parent[self.moving].tolist()
+        self.is_moving = moving
+        self.slot = np.empty(moving.size, dtype=np.intp)  # a geometry's rank among the moving or the fixed
+        self.slot[self.moving] = np.arange(self.moving.size)
+        self.slot[self.fixed] = np.arange(self.fixed.size)
         self.joints = []
         revolute = np.zeros(model.nq, dtype=bool)
         for j in range(1, model.njoints):
@@ -144,14 +146,22 @@ class PrimitiveBounds:
         self.revolute_q = revolute
 
     def placements(self, qs: np.ndarray) -> np.ndarray:
-        """World poses ``[R | t]``, ``(3, 4, N, G)``, of every geometry at each row of ``qs``.
+        """World poses ``[R | t]``, ``(3, 4, N, G)``, of every geometry at each row of ``qs``."""
+        flat = self._flat_poses(qs)
+        N, G = len(qs), self.kind.size
+        return np.take(flat, self._index(np.repeat(np.arange(N), G), np.tile(np.arange(G), N), N),
+                       axis=2).reshape(3, 4, N, G)
+
+    def _flat_poses(self, qs: np.ndarray) -> np.ndarray:
+        """Poses ``(3, 4, N M + F)``: the ``M`` moving geometries' at each sample, the ``F`` fixed.
 
         Batched forward kinematics over the joint tree: ``oMi = oMi_parent · M_j ·
         exp(q_j ŝ_j)``, with Rodrigues ``exp = I + sin q K + (1 − cos q) K²`` for a
         revolute joint (``M_j exp`` is then constant matrices weighted by ``1, sin q,
         1 − cos q``: one matrix product over all samples), a slide ``q z`` for a prismatic
         one; then ``oMg = oMi · placement``. Component axes come first, so that each
-        product is a few elementwise operations over all samples.
+        product is a few elementwise operations over all samples; a pose is then picked
+        by one index (:meth:`_index`), which keeps the picked arrays contiguous.
         """
         N = len(qs)
         rev = self.revolute_q
@@ -161,49 +171,40 @@ class PrimitiveBounds:
         for parent, terms, iq in self.joints:
             M = (terms @ coefficients[:, :, iq]).reshape(3, 4, N)
             poses.append(M if parent == 0 else _compose(poses[parent], M))
-        G = self.kind.size
-        out = np.empty((3, 4, N, G))
-        out[:, :, :, self.fixed] = self.fixed_pose[:, :, None]
-        if self.moving.size:
-            parents = np.stack([poses[j] for j in self.moving_parent], axis=3)  # (3, 4, N, M)
-            out[:, :, :, self.moving] = _compose(parents, self.moving_pose[:, :, None])
-        return out
+        if not self.moving.size:
+            return self.fixed_pose
+        parents = np.stack([poses[j] for j in self.moving_parent], axis=3)  # (3, 4, N, M)
+        moving = _compose(parents, self.moving_pose[:, :, None]).reshape(3, 4, -1)
+        return np.concatenate([moving, self.fixed_pose], axis=2)
 
-    def at(self, qs: np.ndarray, sample: np.ndarray, channels: np.ndarray,
-           wanted: np.ndarray | None = None) -> np.ndarray:
+    def _index(self, sample: np.ndarray, geometry: np.ndarray, N: int) -> np.ndarray:
+        """Where :meth:`_flat_poses` holds geometry ``geometry`` at sample ``sample``."""
+        slot, M = self.slot[geometry], self.moving.size
+        return np.where(self.is_moving[geometry], sample * M + slot, N * M + slot)
+
+    def at(self, qs: np.ndarray, sample: np.ndarray, channels: np.ndarray) -> np.ndarray:
         """Clearance lower bounds [m] of pairs ``channels`` at configurations ``qs[sample]``.
 
         Each at most the checker's clearance of that pair there (see the module); ``−inf``
-        for a pair without a cheap bound, and, with ``wanted`` (``≥ 0``), for the two
-        solids that cannot be more than ``wanted`` apart: each holds the ball of radius
-        ``inner`` about its centre (``r + min e_i + min(L, ρ)``), so ``dist(A, B) ≤
-        max(0, |c_B − c_A| − inner_A − inner_B)``.
+        for a pair without a cheap bound.
         """
         out = np.full(len(channels), -np.inf)
-        use = self.usable[channels]
-        if not use.any():
+        use = np.flatnonzero(self.usable[channels])
+        if not use.size:
             return out
-        X = self.placements(qs)
-        G = self.kind.size
-        X = X.reshape(3, 4, -1)  # (3, 4, N G): a pose picked by one index, samples stay last
-        if wanted is not None:
-            c, t, at = channels, X[:, 3], sample * G
-            delta = np.take(t, at + self.second[c], axis=1) - np.take(t, at + self.first[c], axis=1)
-            reach = np.maximum(wanted, 0.0) + self.inner_sum[c]
-            use &= self.half[c] | (_dot(delta, delta) > reach * reach)
-        use = np.flatnonzero(use)
+        X, N = self._flat_poses(qs), len(qs)
         k, c = sample[use], channels[use]
         a, b, half = self.first[c], self.second[c], self.half[c]
         raw = np.empty(c.size)
         h = np.flatnonzero(half)
         if h.size:
             kh, ah, bh = k[h], a[h], b[h]
-            X_a, X_b = np.take(X, kh * G + ah, axis=2), np.take(X, kh * G + bh, axis=2)
+            X_a, X_b = np.take(X, self._index(kh, ah, N), axis=2), np.take(X, self._index(kh, bh, N), axis=2)
             raw[h] = self._to_halfspace(X_a[:, :3], X_a[:, 3], X_b[:, :3], X_b[:, 3], ah, bh)
         s = np.flatnonzero(~half)
         if s.size:
             ks, as_, bs = k[s], a[s], b[s]
-            X_a, X_b = np.take(X, ks * G + as_, axis=2), np.take(X, ks * G + bs, axis=2)
+            X_a, X_b = np.take(X, self._index(ks, as_, N), axis=2), np.take(X, self._index(ks, bs, N), axis=2)
             raw[s] = self._solids(X_a[:, :3], X_a[:, 3], X_b[:, :3], X_b[:, 3], as_, bs)
         raw -= 1e-9 + 1e-12 * self.scale[c]
         out[use] = raw - (self.gap[c] / np.maximum(raw, SQRT_GJK_GAP) + self.rounding[c])
