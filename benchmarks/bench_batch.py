@@ -25,9 +25,10 @@ random whole-range UR5 paths in ``scenes/ur5_boxes.yaml`` on the meshes and on t
         [--ur5 128] [--chunk 512]
 
 "no skip" is the batch asking coal at every midpoint (``check_batch(..., skip=False)``);
-"batch" skips the queries the cheap primitive bounds make unneeded
-(:mod:`dvc_pin.collision.primitive_bounds`): queries per edge (all, and at midpoints:
-the ends' ``2 P`` are counted whether remembered or not) show how many.
+"batch" uses the cheap primitive bounds in place of coal wherever they are clear of the
+failure level (:mod:`dvc_pin.collision.primitive_bounds`): queries per edge (all, and at
+midpoints: the ends' ``2 P`` are counted whether remembered or not) show how many are
+left, and its Eq. (1) tests per edge against the engine's what the looser bounds cost.
 """
 
 from __future__ import annotations
@@ -101,12 +102,12 @@ def _agree(a, b):
 
 
 def _agree_skipping(a, b):
-    """Same verdicts and Eq. (1) tests; no more queries; how the certified clearance bounds differ."""
+    """Same verdicts, no fewer Eq. (1) tests (their ratio); how the certified clearance bounds differ."""
     free = b[:, 0] == 1
-    same = bool((a[:, 0] == b[:, 0]).all() and (a[free, 1] == b[free, 1]).all()
-                and (a[free, 2] <= b[free, 2]).all())
+    same = bool((a[:, 0] == b[:, 0]).all() and (a[free, 1] >= b[free, 1]).all())
     diff = a[free, 3] - b[free, 3]
-    return same, float(np.mean(diff < -1e-12)), float(np.mean(diff > 1e-12)), float(np.abs(diff).max())
+    return (same, float(a[free, 1].sum() / b[free, 1].sum()), float(np.mean(diff < -1e-12)),
+            float(np.mean(diff > 1e-12)), float(np.abs(diff).max()))
 
 
 def _same_build(a, b, counts=True):
@@ -115,7 +116,7 @@ def _same_build(a, b, counts=True):
     eb = {(u, v): d for u, v, d in b.graph.edges(data=True)}
     if ea.keys() != eb.keys():
         return False, np.inf
-    keys = ("evaluations", "distance_queries") if counts else ("evaluations",)
+    keys = ("evaluations", "distance_queries") if counts else ()
     same = all([ea[e][k] for k in keys] == [eb[e][k] for k in keys] for e in ea)
     return same, max((abs(ea[e]["clearance_lower_bound"] - eb[e]["clearance_lower_bound"]) for e in ea),
                      default=0.0)
@@ -188,15 +189,16 @@ def main(argv=None):
           f"known {no_skip[1] / batch[1]:.2f}, build {no_skip[2] / batch[2]:.2f}")
     same = all(_agree(rows["no skip"][i], rows["one by one"][i]) for i in (0, 1))
     print(f"no skip: verdicts equal, and counts and clearance bounds of the certified: {same}")
-    same, lower, higher, gap = _agree_skipping(rows["batch"][1], rows["one by one"][1])
-    print(f"batch: verdicts and Eq. (1) tests equal, no more queries: {same}; certified clearance bounds "
-          f"lower than the engine's on {100 * lower:.1f}% of the certified, higher on {100 * higher:.1f}% "
-          f"(the tight ℓ), by at most {gap:.1e} m")
+    same, tests, lower, higher, gap = _agree_skipping(rows["batch"][1], rows["one by one"][1])
+    print(f"batch: verdicts equal, no fewer Eq. (1) tests: {same} ({tests:.3f} times the engine's); "
+          f"certified clearance bounds lower than the engine's on {100 * lower:.1f}% of the certified, "
+          f"higher on {100 * higher:.1f}% (the tight ℓ), by at most {gap:.1e} m")
     for name in ("no skip", "batch"):
         same, gap = _same_build(builds[name], builds["one by one"], counts=name == "no skip")
         kept = builds[name].stats.edges_kept
         print(f"build {args.build} ({name}): {n_build} candidate edges, {kept} kept; "
-              f"same edges and counts: {same}; stored clearance bounds differ by at most {gap:.1e} m")
+              f"same edges{' and counts' if name == 'no skip' else ''}: {same}; "
+              f"stored clearance bounds differ by at most {gap:.1e} m")
     for name in checkers:
         per_core = n_full * best[name][1] / n
         print(f"eager 1000/100 extrapolated ({name}, ends known): {per_core:.1f} s on one worker, "
