@@ -43,23 +43,21 @@ or by its end, or when a midpoint is not strictly inside its piece (float resolu
 When the batch certifies with ``E < max_evaluations`` tests, the engine's running count
 never reached the cap.
 
-**Cheap bounds in place of coal** (``skip=True``, the default from :data:`SKIP_FROM`
-segments). At a midpoint, a primitive pair's cheap clearance ``c``
-(:mod:`dvc_pin.collision.primitive_bounds`: at most the checker's clearance ``d``
-there) is used in place of coal's whenever ``c > padding + tolerance``; coal is asked
-only for the other open pairs. Every Eq. (1) test is then made with lower bounds of the
-distances at its piece's ends, which is all the engine's proof needs: the certificate
-stays sound. Against the engine: a test passes only if it passes with the larger ``d``
+**Cheap bounds in place of coal** (``skip=True``, default from :data:`SKIP_FROM`
+segments). At a midpoint, a primitive pair's cheap clearance ``c`` (at most the
+checker's ``d``: :mod:`~.primitive_bounds`) replaces coal's where ``c > padding +
+tolerance``; coal is asked for the other open pairs. Every Eq. (1) test still uses lower bounds of
+the distances at its piece's ends, all the engine's proof needs: the certificate is
+sound. Against the engine: a test passes only if it passes with the larger ``d``
 (``room`` grows with ``d``; the tight ℓ is tried wherever it was, ``room > try_tight ·
-ℓ`` holding still), so every piece the engine splits the batch splits too — its tree
+ℓ`` holding still), so every piece the engine splits the batch splits too: its tree
 holds the engine's, with every midpoint the engine samples. A sample the engine fails
 (``d ≤ padding + tolerance``) has ``c ≤ d``, so the batch asks coal there and fails it
 too. So the engine's refusals are the batch's; a segment the engine certifies the
 batch certifies, unless an extra sample has coal's clearance within ``tolerance`` of
 the padding (the engine proved the distance above it): refused, or the cap is reached
-(``check`` answers). Eq. (1) tests: at least the engine's; distance queries: far fewer;
-the clearance lower bound: another certified one. Bin cell build edges, 512 a call:
-47.5 → 0.4 coal queries at midpoints, 281 → 294 tests, 0.41 → 0.22 CPU ms per edge.
+(``check`` answers). Eq. (1) tests: at least the engine's (bin cell: 294 against 281 an
+edge); coal queries at midpoints: far fewer (0.4 against 47.5); clearance bounds: certified.
 """
 
 from __future__ import annotations

@@ -216,7 +216,7 @@ class PrimitiveBounds:
         n = _dot(R_h.transpose(1, 0, 2), p_h[:3, None])  # world normals R_h n_loc, (3, K)
         o = p_h[3] + _dot(n, t_h)
         W = _dot(R_a, n[:, None])  # n in A's frame
-        return _dot(n, t_a) - o - _support(W[None], self.params_t[:, a])[0]
+        return _dot(n, t_a) - o - _support(W[:, None], self.params_t[:, a])[0]
 
     def _solids(self, R_a, t_a, R_b, t_b, a, b) -> np.ndarray:
         """The best of the seven separating axes (centres, A's frame, B's frame) of two solids.
@@ -234,18 +234,19 @@ class PrimitiveBounds:
         norm = np.sqrt(_dot(delta, delta))
         inv = 1.0 / np.where(norm > 0.0, norm, 1.0)
         # h_A at B's axes and the centre direction, h_B at A's axes and the centre direction
-        h_a = _support(np.concatenate([C.transpose(1, 0, 2), (d_a * inv)[None]]), self.params_t[:, a])
-        h_b = _support(np.concatenate([C, (d_b * inv)[None]]), self.params_t[:, b])
+        h_a = _support(np.concatenate([C, (d_a * inv)[:, None]], axis=1), self.params_t[:, a])
+        h_b = _support(np.concatenate([C.transpose(1, 0, 2), (d_b * inv)[:, None]], axis=1),
+                       self.params_t[:, b])
         best = np.abs(d_a) - self.own_t[:, a] - h_b[:3]
         np.maximum(best, np.abs(d_b) - self.own_t[:, b] - h_a[:3], out=best)
         return np.maximum(best.max(axis=0), norm - h_a[3] - h_b[3])
 
 def _support(W: np.ndarray, p: np.ndarray) -> np.ndarray:
-    """``h(u)``, ``(A, K)``, of shapes ``p`` (``(6, K)``) at ``W`` (``(A, 3, K)``, each shape's frame).
+    """``h(u)``, ``(A, K)``, of shapes ``p`` (``(6, K)``) at ``W`` (``(3, A, K)``, each shape's frame).
 
     For unit ``u``; at ``u = 0`` it is ``ρ + r ≥ h(0) = 0``, so the bound only drops.
+    Components come first (contiguous), so each operation runs over all axes and shapes.
     """
-    W = W.transpose(1, 0, 2)  # (3, A, K)
     z = W[2]
     h = _dot(np.abs(W), p[:3, None])
     h += p[3] * np.abs(z)
