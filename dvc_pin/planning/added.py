@@ -6,7 +6,11 @@ start and the goal, see :func:`_add_vertex`), by edges left unchecked: they are
 certified on first use like a lazy roadmap's. The candidates live in a :class:`_Pool`
 of growing arrays made once per query, and a batch of new vertices gets its distances
 in one array operation, each row masked to the vertices before it, so the graph is the
-one adding them one by one gives.
+one adding them one by one gives. The pool's candidates come from a k-d tree over all
+but its last few points (:meth:`_Pool.candidates`: the ``k`` nearest in the tree, and
+every point past it), so a join costs ``O(k + TREE_TAIL)`` distances, not one per pool
+point: the ``k`` nearest of the whole pool are among those candidates, so the
+neighbours are the same.
 """
 
 from __future__ import annotations
@@ -14,6 +18,7 @@ from __future__ import annotations
 from typing import TYPE_CHECKING
 
 import numpy as np
+from scipy.spatial import cKDTree
 
 from dvc_pin.planning.search import seeing_mask
 
@@ -21,6 +26,7 @@ if TYPE_CHECKING:
     from dvc_pin.planning.query import Query
 
 START, GOAL = -1, -2
+TREE_TAIL = 256  # pool points appended past the k-d tree before it is rebuilt over the whole pool
 
 
 def _edge_data(weight: float) -> dict[str, object]:
@@ -43,6 +49,28 @@ class _Pool:
         self.ids = np.empty(capacity, dtype=np.int64)
         self.points = np.empty((capacity, points.shape[1]))
         self.ids[:self.size], self.points[:self.size] = ids, points
+        self.tree: cKDTree | None = None  # over points[:treed] (those never change)
+        self.treed = 0
+
+    def candidates(self, Q: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray]:
+        """Pool positions ``(B, m)`` holding each row of ``Q``'s ``k`` nearest pool points, and their distances.
+
+        The ``k`` nearest among the points in the k-d tree (an exact search) and every
+        point past it (at most :data:`TREE_TAIL`; more, and the tree is rebuilt over the
+        whole pool first): a point among a row's ``k`` nearest of the pool is among its
+        ``k`` nearest of the part it lies in, so it is a candidate. The distances are
+        ``‖p − q‖`` computed as the brute-force join computes them (bit for bit).
+        """
+        B = len(Q)
+        if self.size - self.treed > TREE_TAIL:
+            self.tree, self.treed = cKDTree(self.points[:self.size]), self.size
+        kk = min(int(k), self.treed)
+        near = np.zeros((B, 0), dtype=np.int64)
+        if kk and self.tree is not None:
+            near = np.asarray(self.tree.query(Q, k=kk)[1], dtype=np.int64).reshape(B, kk)
+        tail = np.broadcast_to(np.arange(self.treed, self.size), (B, self.size - self.treed))
+        positions = np.hstack([near, tail])
+        return positions, np.linalg.norm(self.points[positions] - Q[:, None, :], axis=2)
 
     def append(self, vertex: int, q: np.ndarray) -> None:
         if self.size == len(self.ids):
@@ -94,13 +122,12 @@ def _add_vertices(query: Query, Q: np.ndarray, k: int, join_ends: bool, near_end
     extra = query.extra_vertices
     B = len(Q)
     size = pool.size
-    ids0 = pool.ids[:size].copy()
     first = query.n_base + len(extra)
-    d_pool = np.linalg.norm(pool.points[:size][None, :, :] - Q[:, None, :], axis=2)  # (B, pool)
+    positions, d_pool = pool.candidates(Q, k)  # (B, m): each row's k nearest of the pool among them
     d_rows = np.linalg.norm(Q[None, :, :] - Q[:, None, :], axis=2)  # (B, B), row i to row j
     d_rows[np.triu_indices(B)] = np.inf  # only rows added before
     D = np.hstack([d_pool, d_rows])
-    ids = np.concatenate([ids0, first + np.arange(B)])
+    ids = np.hstack([pool.ids[positions], np.broadcast_to(first + np.arange(B), (B, B))])
     m = np.minimum(k, size + np.arange(B))  # row i: the k nearest, or all it has
     width = min(k, D.shape[1])
     near = np.zeros((B, 0), dtype=np.int64)
@@ -108,12 +135,13 @@ def _add_vertices(query: Query, Q: np.ndarray, k: int, join_ends: bool, near_end
         near = np.argpartition(D, width - 1, axis=1)[:, :width]
         near = np.take_along_axis(near, np.argsort(np.take_along_axis(D, near, 1), axis=1, kind="stable"), 1)
     d_near = np.take_along_axis(D, near, 1)
+    ids = np.take_along_axis(ids, near, 1)
     radius = np.where(m > 0, d_near[np.arange(B), np.maximum(m, 1) - 1] if width else np.inf, np.inf)
     d_ends = {end: np.linalg.norm(Q - query._q(end), axis=1) for end in (START, GOAL)}
     new_ids: list[int] = []
     for i, q in enumerate(Q):
         new_id = first + i
-        for j, d in zip(ids[near[i, :m[i]]].tolist(), d_near[i, :m[i]].tolist(), strict=True):
+        for j, d in zip(ids[i, :m[i]].tolist(), d_near[i, :m[i]].tolist(), strict=True):
             query._overlay.add_edge(new_id, j, _edge_data(d))
         extra[new_id] = q
         pool.append(new_id, q)

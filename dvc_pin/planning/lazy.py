@@ -364,8 +364,7 @@ def _subgraph(query: Query, mask: np.ndarray,
     the vertices dynamic sampling added (the overlay's).
     """
     rows = [(a, b, data["weight"]) for a in (START, GOAL) for b, data in query._overlay.neighbours(a)]
-    rows += [(a, b, data["weight"]) for a, nbrs in query._overlay.extra.items() for b, data in nbrs.items()]
-    more = np.array(rows, dtype=float).reshape(-1, 3)
+    more = np.array(rows + query._overlay.log, dtype=float).reshape(-1, 3)  # the overlay's edges, once each
     u, v, w = seeing_edges
     nodes = [START, GOAL, *np.flatnonzero(mask).tolist(), *query.extra_vertices]
     return SubgraphArrays(nodes, np.concatenate([u, more[:, 0].astype(np.int64)]),

@@ -70,6 +70,7 @@ class GraphOverlay:
         self._end_edges: dict[int, dict[int, EdgeData]] = {START: {}, GOAL: {}}  # end -> {vertex: data}
         self._to_ends: dict[int, list[tuple[int, EdgeData]]] = {}  # vertex -> [(end, data)]
         self.extra: dict[int, dict[int, EdgeData]] = {}  # edges of vertices the query added
+        self.log: list[tuple[int, int, float]] = []  # those edges (u, v, weight) in the order added
 
     def join(self, end: int, vertex: int, data: EdgeData) -> None:
         """Add the edge ``end``–``vertex`` (``end`` is ``START`` or ``GOAL``)."""
@@ -91,6 +92,7 @@ class GraphOverlay:
         """Add the edge ``u``–``v`` of a vertex the query added (both ids ``>= 0``)."""
         self.extra.setdefault(u, {})[v] = data
         self.extra.setdefault(v, {})[u] = data
+        self.log.append((u, v, data["weight"]))
 
     def edge(self, u: int, v: int) -> EdgeData:
         """The data of the edge ``u``–``v`` (read only)."""

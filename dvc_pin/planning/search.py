@@ -55,6 +55,7 @@ __all__ = ["INTERIOR_SAMPLES", "SLACK", "SubgraphArrays", "VerdictCache", "astar
 SLACK = 1e-9  # [m] a vertex is kept when its clearance exceeds tolerance - SLACK
 INTERIOR_SAMPLES = 16  # evenly spaced inner points of a segment :func:`interior_sees` looks at
 GOAL = -2
+_CHUNK = 1024  # edges per batched FK of interior_sees
 _MAX_KEYS = 16  # (target, checker) entries the cache keeps, least recently used dropped
 
 
@@ -88,7 +89,9 @@ def interior_sees(checker: Any, q_a: np.ndarray, q_b: np.ndarray, target: np.nda
     ``i = 1..samples``. So an edge with ``d(s_i) < −SLACK`` at one of them (one batched
     FK over all edges and samples; :data:`SLACK` covers FK rounding) is one the checker
     would refuse, and refusing it at once loses no path. Finding several such edges of
-    a path at once saves a search per edge. A checker without the batched interface
+    a path at once saves a search per edge. A middle point is looked at first and the
+    others only on the edges it passes (the same answer: an edge fails if one point
+    does; most failing edges fail there). A checker without the batched interface
     (see :func:`seeing_mask`) gives all True: nothing is refused here.
     """
     q_a, q_b = np.asarray(q_a, float), np.asarray(q_b, float)
@@ -97,12 +100,20 @@ def interior_sees(checker: Any, q_a: np.ndarray, q_b: np.ndarray, target: np.nda
     if len(q_a) == 0 or batch is None or camera is None:
         return np.ones(len(q_a), dtype=bool)
     s = np.arange(1, samples + 1) / (samples + 1)
+    middle = (samples - 1) // 2
+    stages = (s[[middle]], np.delete(s, middle)) if samples > 1 else (s,)
     out = np.empty(len(q_a), dtype=bool)
-    for i in range(0, len(q_a), 4096):  # chunks: the batched FK's arrays stay small
-        a, b = q_a[i:i + 4096], q_b[i:i + 4096]
-        qs = (a[:, None, :] + s[None, :, None] * (b - a)[:, None, :]).reshape(-1, q_a.shape[1])
-        d = camera.frustum.clearance(batch(qs, target)).reshape(len(a), samples)
-        out[i:i + 4096] = np.all(d >= -SLACK, axis=1)
+    for i in range(0, len(q_a), _CHUNK):  # chunks: the batched FK's arrays stay small
+        a, b = q_a[i:i + _CHUNK], q_b[i:i + _CHUNK]
+        alive = np.ones(len(a), dtype=bool)
+        for stage in stages:  # a middle point first: the others only for the edges passing it
+            rows = np.flatnonzero(alive)
+            if len(rows) == 0:
+                break
+            qs = (a[rows, None, :] + stage[None, :, None] * (b - a)[rows, None, :]).reshape(-1, q_a.shape[1])
+            d = camera.frustum.clearance(batch(qs, target)).reshape(len(rows), len(stage))
+            alive[rows] = np.all(d >= -SLACK, axis=1)
+        out[i:i + _CHUNK] = alive
     return out
 
 
