@@ -358,3 +358,25 @@ def test_vertices_added_as_a_batch_get_the_edges_of_adding_them_one_by_one(cell,
 
         for u in [*ids, -1, -2]:
             assert edges(one, u) == edges(batch, u)
+
+
+def test_joins_from_the_k_d_tree_are_the_brute_force_ones(cell, tiny, monkeypatch):
+    from dvc_pin.planning import added
+    from dvc_pin.planning.added import _add_vertex, _add_vertices
+
+    q_a, q_b = _seeing_ends(cell, seed=5)
+    rng = np.random.default_rng(9)
+    Q = np.clip(q_a + rng.normal(0.0, 0.5, size=(90, len(q_a))), cell["robot"].lower, cell["robot"].upper)
+
+    def grown(tail):  # a tree rebuilt past `tail` new points; 10**9: never built (brute force)
+        monkeypatch.setattr(added, "TREE_TAIL", tail)
+        query = Query(tiny, q_a, q_b, cell["target"], cell["visibility"])
+        ids = [_add_vertex(query, q, 6, False, True) for q in Q[:20]]
+        ids += _add_vertices(query, Q[20:70], 6, False, True) + _add_vertices(query, Q[70:], 40, True)
+        assert tail > 100 or query.dynamic_pool.tree is not None
+        return {u: [(v, d["weight"]) for v, d in query._overlay.neighbours(u)] for u in [*ids, -1, -2]}
+
+    brute = grown(10**9)
+    assert all(len(brute[u]) >= 6 for u in brute if u >= 0)
+    for tail in (0, 3, 17):
+        assert grown(tail) == brute

@@ -15,6 +15,7 @@ from typing import NamedTuple
 import numpy as np
 import pinocchio as pin
 
+from dvc_pin._blas import thin_matmul
 from dvc_pin.errors import BadParameterError
 from dvc_pin.kinematics.axes import local_axis
 from dvc_pin.kinematics.robot import Robot
@@ -82,7 +83,7 @@ class CameraChain:
         dense sampling uses. Every product by a constant matrix is one matrix product over
         all rows (the ``(N, 3, 3)`` rotations stacked as ``(3N, 3)``), and a revolute
         joint's ``R exp(q K) = R + sin q (R K) + (1 − cos q) (R K²)``, so no per-row 3×3
-        product is made.
+        product is made. The products run on one BLAS thread (:func:`~dvc_pin._blas.thin_matmul`).
         """
         qs = np.asarray(qs, dtype=float)
         n = qs.shape[0]
@@ -90,7 +91,7 @@ class CameraChain:
         t = np.zeros((n, 3))
 
         def times(R: np.ndarray, M: np.ndarray) -> np.ndarray:  # R @ M for one constant M
-            return (R.reshape(-1, 3) @ M).reshape(R.shape[:-1] + M.shape[1:])
+            return thin_matmul(R.reshape(-1, 3), M).reshape(R.shape[:-1] + M.shape[1:])
 
         for link in self.links:
             t = t + times(R, link.translation[:, None])[..., 0]

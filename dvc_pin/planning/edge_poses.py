@@ -26,6 +26,7 @@ from typing import Any
 
 import numpy as np
 
+from dvc_pin._blas import thin_matmul
 from dvc_pin.planning.search import SLACK
 
 __all__ = ["EDGE_SAMPLES", "EdgePoses"]
@@ -100,7 +101,7 @@ class EdgePoses:
                 self._done[todo] = True
             A, b_ = self._A[rows], self._b[rows]
         # d_k = n̂_k · Rᵀ (target − c) − offset_k, the frustum's clearance face by face
-        d = (A.reshape(-1, 3) @ np.asarray(target, float)).reshape(b_.shape) - b_
+        d = thin_matmul(A.reshape(-1, 3), np.asarray(target, float)).reshape(b_.shape) - b_
         return np.all(d.min(axis=2) >= -SLACK, axis=1)
 
     def vertex_sees(self, checker: Any, vertices: np.ndarray, target: np.ndarray) -> np.ndarray:
@@ -131,7 +132,7 @@ class EdgePoses:
                         np.concatenate([have[2], np.einsum("nkj,nj->nk", NRt, c) + offsets]))
             self._vertex_faces = have
         A, b = have[1][: len(vertices)], have[2][: len(vertices)]
-        d = (A.reshape(-1, 3) @ np.asarray(target, float)).reshape(b.shape) - b
+        d = thin_matmul(A.reshape(-1, 3), np.asarray(target, float)).reshape(b.shape) - b
         return np.asarray(d.min(axis=1) > float(checker.tolerance) - SLACK)
 
     def __reduce__(self) -> tuple[type[EdgePoses], tuple[()]]:
