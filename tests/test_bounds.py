@@ -202,6 +202,23 @@ def test_prismatic_chain_geometry(rail_robot):
     assert chain.reach[0] == 2.0 and chain.reach[3] == 0.5
 
 
+@pytest.mark.parametrize(("name", "frame"), [("rail", "tool0"), ("irb6600", "tool0"), ("panda", "panda_hand")])
+def test_point_in_frame_is_the_inverse_pose_applied_to_the_point(name, frame, rail_robot):
+    robot = rail_robot if name == "rail" else load_robot(name)
+    chain = camera_chain(robot, frame)
+    rng = np.random.default_rng(4)
+    qs = rng.uniform(robot.lower, robot.upper, (300, robot.nq))
+    for point in (np.array([0.7, -0.3, 0.9]), rng.normal(0.0, 2.0, 3)):
+        R, t = chain.poses(qs)
+        got = chain.point_in_frame(qs, point)
+        assert got.shape == (len(qs), 3)
+        assert np.abs(got - np.einsum("nji,nj->ni", R, point - t)).max() < 1e-12
+        for q, p in zip(qs[:5], got[:5], strict=True):  # against Pinocchio's FK
+            pose = robot.fk(q, frame)
+            assert np.allclose(pose.rotation @ p + pose.translation, point, atol=1e-12)
+    assert chain.point_in_frame(qs[:0], point).shape == (0, 3)
+
+
 def test_tent_integral_matches_numerical_integration():
     s = np.linspace(0, 1, 200001)
     for a, b, lip in [(1.0, 1.0, 0.0), (0.2, 0.5, 1.0), (2.0, 0.1, 1.9), (0.0, 0.0, 3.0)]:

@@ -106,6 +106,38 @@ class CameraChain:
         R = times(R, self.tip_rotation)
         return R, t
 
+    def point_in_frame(self, qs: np.ndarray, point: np.ndarray) -> np.ndarray:
+        """``(N, 3)``: the world point ``point`` in the frame's coordinates, ``Rᵀ (point − t)``, per row of ``qs``.
+
+        What :meth:`poses` gives, computed on the point instead of the pose: the inverse
+        of ``T = Π_k (M_k exp(q_k ŝ_k)) · T_tip`` applied to the point, factor by factor
+        from the base, ``x ← R_kᵀ (x − t_k)`` for a placement ``M_k = (R_k, t_k)`` and
+        ``x ← exp(−q_k K) x = x − sin q_k K x + (1 − cos q_k) K² x`` for a revolute joint
+        (``x − q_k a_k`` for a prismatic one along ``a_k``). A revolute joint costs one
+        ``(N, 3) × (3, 9)`` product (rows ``x`` times ``[R_k, R_k K, R_k K²]``, as ``Kᵀ = −K``
+        and ``K²`` is symmetric), not the ``(3N, 3)`` products of the rotation: a third
+        of the arithmetic. It agrees with ``poses`` to rounding (tested).
+        """
+        qs = np.asarray(qs, dtype=float)
+        x = np.broadcast_to(np.asarray(point, dtype=float), (qs.shape[0], 3))
+        for link, stacked in zip(self.links, self._point_factors(), strict=True):
+            y = thin_matmul(x - link.translation, stacked)  # (N, 9): x R_k, x R_k K, x R_k K²
+            qk = qs[:, link.q_index]
+            if link.revolute:
+                x = y[:, :3] + np.sin(qk)[:, None] * y[:, 3:6] + (1.0 - np.cos(qk))[:, None] * y[:, 6:]
+            else:
+                x = y[:, :3] - qk[:, None] * link.axis
+        return thin_matmul(x - self.tip_translation, self.tip_rotation)
+
+    def _point_factors(self) -> tuple[np.ndarray, ...]:
+        """Per link ``[R_k, R_k K, R_k K²]`` as one ``(3, 9)`` matrix (made once)."""
+        have = self.__dict__.get("_factors")
+        if have is None:
+            have = tuple(np.hstack([link.rotation, link.rotation @ link.K, link.rotation @ link.K2])
+                         for link in self.links)
+            object.__setattr__(self, "_factors", have)
+        return have
+
     def poses_and_jacobians(self, qs: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """:meth:`poses` and the frame's geometric Jacobians, ``(N, 6, m)``, world-aligned.
 

@@ -224,15 +224,13 @@ class VisibilityChecker:
     def target_in_camera_batch(self, qs, target) -> np.ndarray:
         """``(N, 3)`` the target in the camera frame at each row of ``qs`` ``(N, nq)``.
 
-        Batched FK (:meth:`~dvc_pin.kinematics.CameraChain.poses`, a product of
-        exponentials vectorised over the rows); it agrees with Pinocchio's FK to
-        rounding and is what dense sampling uses.
+        Batched FK on the point (:meth:`~dvc_pin.kinematics.CameraChain.point_in_frame`,
+        the inverse product of exponentials applied to the target, vectorised over the
+        rows); it agrees with Pinocchio's FK to rounding and is what dense sampling uses.
         """
         qs = as_array(qs, "qs", shape=(None, self.robot.nq), error=ConfigurationError,
                       what="configurations")
-        P = self._check_target(target)
-        R, t = self.chain.poses(qs)
-        return np.einsum("nji,nj->ni", R, P - t)
+        return self.chain.point_in_frame(qs, self._check_target(target))
 
     def image_trajectory(self, q_a, q_b, target, n: int = 200) -> np.ndarray:
         """``(n, 2)`` image points [px] at ``n`` evenly spaced ``s`` in [0, 1] (NaN behind)."""
