@@ -267,7 +267,7 @@ def test_uniform_draws_are_seeing_collision_free_and_joined_near(cell, tiny):
 
 
 def test_added_vertices_join_their_nearest_seeing_vertices_as_a_brute_force_finds_them(cell, tiny):
-    from dvc_pin.planning.dynamic import _add_vertex
+    from dvc_pin.planning.added import _add_vertex
 
     q_a, q_b = _seeing_ends(cell, seed=3)
     query = Query(tiny, q_a, q_b, cell["target"], cell["visibility"])

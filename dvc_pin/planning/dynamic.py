@@ -49,7 +49,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 from scipy.spatial import cKDTree
 
-from dvc_pin.planning.added import _add_vertex, _add_vertices, _edge_data
+from dvc_pin.planning.added import _add_vertices, _edge_data
 from dvc_pin.planning.protocols import clearance_lower_bound
 from dvc_pin.planning.search import seeing_mask
 
@@ -143,20 +143,24 @@ def _add_chain(query: Query, x: int, y: int, chain: np.ndarray, deadline: float)
     q_x, q_y = query._q(x), query._q(y)
     sees = seeing_mask(query.visibility_checker, chain, query.target)
     checker = query.roadmap.collision_checker
-    previous: int | None = None
-    added = 0
+    ids: list[int | None] = []  # per waypoint: its vertex, or None where the chain is cut
+    kept: list[int] = []  # the waypoints added, in chain order
     for i, q in enumerate(chain):
         if np.array_equal(q, q_x) or np.array_equal(q, q_y):  # a chain's end is the vertex itself
-            current: int | None = x if np.array_equal(q, q_x) else y
+            ids.append(x if np.array_equal(q, q_x) else y)
         elif time.perf_counter() < deadline and sees[i] and checker.is_valid(q):
-            current = _add_vertex(query, q, STEER_NEIGHBOURS, join_ends=False)
-            added += 1
+            ids.append(None)
+            kept.append(i)
         else:
-            current = None  # the chain is cut here
+            ids.append(None)
+    # in one batch: each joined to its nearest among the vertices before it, as one by one
+    new = _add_vertices(query, chain[kept], STEER_NEIGHBOURS, join_ends=False) if kept else []
+    for i, vertex in zip(kept, new, strict=True):
+        ids[i] = vertex
+    for previous, current in zip(ids[:-1], ids[1:], strict=True):
         if previous is not None and current is not None:
             _join(query, previous, current)
-        previous = current
-    return added
+    return len(kept)
 
 
 def _join(query: Query, a: int, b: int) -> None:
