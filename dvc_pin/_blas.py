@@ -1,4 +1,4 @@
-"""Products of a tall array by a small matrix, on one BLAS thread: :func:`thin_matmul`.
+"""Products of a tall array by a small matrix on one BLAS thread (:func:`thin_matmul`), and :func:`row_min`.
 
 The batched kinematics and the planner's frustum tests multiply tall arrays (``N`` rows
 of 3) by a 3-vector or a 3 × 3 matrix. OpenBLAS runs such a product on several threads
@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["thin_matmul"]
+__all__ = ["row_min", "thin_matmul"]
 
 GEMV_ELEMENTS = 8192  # elements of X per matrix-vector call (OpenBLAS threads from 9216)
 GEMM_WORK = 131_072  # m · n · k per matrix-matrix call (OpenBLAS threads from 262144)
@@ -39,4 +39,20 @@ def thin_matmul(X: np.ndarray, M: np.ndarray) -> np.ndarray:
     out = np.empty((len(X), *M.shape[1:]), dtype=np.result_type(X, M))
     for i in range(0, len(X), rows):
         np.matmul(X[i:i + rows], M, out=out[i:i + rows])
+    return out
+
+
+def row_min(d: np.ndarray) -> np.ndarray:
+    """``d.min(axis=-1)`` for a short last axis (a frustum's faces), one ``np.minimum`` per column.
+
+    numpy's reduction over a last axis of 4 costs about fifteen times the elementwise
+    minimum of its columns on the planner's arrays; the minimum is exact, so the result
+    is the same (NaN propagates in both).
+    """
+    d = np.asarray(d)
+    if d.shape[-1] == 0:
+        return d.min(axis=-1)  # numpy's error for an empty axis
+    out = d[..., 0].copy()
+    for k in range(1, d.shape[-1]):
+        np.minimum(out, d[..., k], out=out)
     return out

@@ -27,6 +27,7 @@ from typing import Any
 
 import numpy as np
 
+from dvc_pin._blas import row_min, thin_matmul
 from dvc_pin._checks import as_array, as_number, shown
 from dvc_pin.errors import BadParameterError, BadTargetError
 
@@ -73,10 +74,9 @@ class Frustum:
         ``<= 0`` outside. Accepts one point ``(3,)`` or a batch ``(N, 3)``.
         """
         p = _points(p_cam)
-        d = p @ self.normals.T - self.offsets
         if p.ndim == 1:
-            return float(d.min())
-        return d.min(axis=1)
+            return float((p @ self.normals.T - self.offsets).min())
+        return row_min(thin_matmul(p, self.normals.T) - self.offsets)
 
     def face_distances(self, p_cam: Any) -> np.ndarray:
         """The signed distance to each face, ``(K,)`` or ``(N, K)`` [m]."""

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from dvc_pin import _blas
-from dvc_pin._blas import thin_matmul
+from dvc_pin._blas import row_min, thin_matmul
 
 
 @pytest.mark.parametrize("rows", [0, 1, 7, 2730, 2731, 5000, 50_000])
@@ -36,3 +36,15 @@ def test_chunks_of_any_size_give_the_same_rows(monkeypatch, limit):
     _assert_product(thin_matmul(X, v), X, v)
     _assert_product(thin_matmul(X, M), X, M)
     _assert_product(thin_matmul(X[::2], M), X[::2], M)  # a strided view
+
+
+@pytest.mark.parametrize("shape", [(0, 4), (5, 1), (100, 4), (30, 4, 6), (7, 3, 2)])
+def test_row_min_is_the_minimum_over_the_last_axis(shape):
+    rng = np.random.default_rng(sum(shape))
+    d = rng.normal(size=shape)
+    if d.size:
+        d.flat[0] = np.nan  # propagates, as numpy's min does
+    np.testing.assert_array_equal(row_min(d), d.min(axis=-1))
+    inside = d > 0.0
+    np.testing.assert_array_equal(row_min(inside), np.all(inside, axis=-1))
+    assert row_min(d).shape == shape[:-1]

@@ -26,7 +26,7 @@ from typing import Any
 
 import numpy as np
 
-from dvc_pin._blas import thin_matmul
+from dvc_pin._blas import row_min, thin_matmul
 from dvc_pin.planning.search import SLACK
 
 __all__ = ["EDGE_SAMPLES", "EdgePoses"]
@@ -41,6 +41,7 @@ class EdgePoses:
     When those arrays grow by appended edges (dynamic sampling's commit) the poses kept
     stay valid and the new rows start uncomputed; arrays that changed otherwise (edges
     removed) start over, as do another chain (robot and camera frame) or another frustum.
+    The arrays keep room for a quarter more edges, so appending a few copies nothing.
     Thread-safe.
     """
 
@@ -63,11 +64,14 @@ class EdgePoses:
             self._A, self._b = np.empty((0, EDGE_SAMPLES, faces, 3)), np.empty((0, EDGE_SAMPLES, faces))
             self._done = self._done[:0]
             self._model = model
-        extra = len(u) - m
         self._u, self._v = u.copy(), v.copy()
-        self._A = np.concatenate([self._A, np.zeros((extra, EDGE_SAMPLES, faces, 3))])
-        self._b = np.concatenate([self._b, np.zeros((extra, EDGE_SAMPLES, faces))])
-        self._done = np.concatenate([self._done, np.zeros(extra, dtype=bool)])
+        if len(u) > len(self._done):  # room for the new rows (a quarter more), the kept rows copied once
+            capacity = max(len(u), len(self._done) + len(self._done) // 4)
+            A, b = np.zeros((capacity, EDGE_SAMPLES, faces, 3)), np.zeros((capacity, EDGE_SAMPLES, faces))
+            done = np.zeros(capacity, dtype=bool)
+            A[:m], b[:m], done[:m] = self._A[:m], self._b[:m], self._done[:m]
+            self._A, self._b, self._done = A, b, done
+        self._done[m:] = False  # rows past the kept ones start uncomputed
 
     def sees(self, checker: Any, vertices: np.ndarray, u: np.ndarray, v: np.ndarray,
              rows: np.ndarray, target: np.ndarray) -> np.ndarray:
@@ -102,7 +106,8 @@ class EdgePoses:
             A, b_ = self._A[rows], self._b[rows]
         # d_k = n̂_k · Rᵀ (target − c) − offset_k, the frustum's clearance face by face
         d = thin_matmul(A.reshape(-1, 3), np.asarray(target, float)).reshape(b_.shape) - b_
-        return np.all(d.min(axis=2) >= -SLACK, axis=1)
+        inside = row_min(d) >= -SLACK  # (rows, samples)
+        return row_min(inside) if inside.shape[1] else np.ones(len(rows), dtype=bool)
 
     def vertex_sees(self, checker: Any, vertices: np.ndarray, target: np.ndarray) -> np.ndarray:
         """``(N,)`` bool: :func:`~dvc_pin.planning.search.seeing_mask` of ``vertices`` from kept poses.
@@ -133,7 +138,7 @@ class EdgePoses:
             self._vertex_faces = have
         A, b = have[1][: len(vertices)], have[2][: len(vertices)]
         d = thin_matmul(A.reshape(-1, 3), np.asarray(target, float)).reshape(b.shape) - b
-        return np.asarray(d.min(axis=1) > float(checker.tolerance) - SLACK)
+        return np.asarray(row_min(d) > float(checker.tolerance) - SLACK)
 
     def __reduce__(self) -> tuple[type[EdgePoses], tuple[()]]:
         return (EdgePoses, ())  # a copy starts empty (the lock cannot be pickled)

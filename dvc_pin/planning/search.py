@@ -49,6 +49,8 @@ import numpy as np
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import dijkstra
 
+from dvc_pin._blas import row_min
+
 __all__ = ["INTERIOR_SAMPLES", "SLACK", "SubgraphArrays", "VerdictCache", "astar", "checker_fingerprint",
            "interior_sees", "seeing_mask"]
 
@@ -112,7 +114,7 @@ def interior_sees(checker: Any, q_a: np.ndarray, q_b: np.ndarray, target: np.nda
                 break
             qs = (a[rows, None, :] + stage[None, :, None] * (b - a)[rows, None, :]).reshape(-1, q_a.shape[1])
             d = camera.frustum.clearance(batch(qs, target)).reshape(len(rows), len(stage))
-            alive[rows] = np.all(d >= -SLACK, axis=1)
+            alive[rows] = row_min(d >= -SLACK)  # every point of the stage inside
         out[i:i + _CHUNK] = alive
     return out
 
