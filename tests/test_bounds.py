@@ -202,7 +202,8 @@ def test_prismatic_chain_geometry(rail_robot):
     assert chain.reach[0] == 2.0 and chain.reach[3] == 0.5
 
 
-@pytest.mark.parametrize(("name", "frame"), [("rail", "tool0"), ("irb6600", "tool0"), ("panda", "panda_hand")])
+@pytest.mark.parametrize(("name", "frame"),
+                         [("rail", "tool0"), ("irb6600", "tool0"), ("panda", "panda_hand")])
 def test_point_in_frame_is_the_inverse_pose_applied_to_the_point(name, frame, rail_robot):
     robot = rail_robot if name == "rail" else load_robot(name)
     chain = camera_chain(robot, frame)

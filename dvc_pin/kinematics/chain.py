@@ -107,7 +107,7 @@ class CameraChain:
         return R, t
 
     def point_in_frame(self, qs: np.ndarray, point: np.ndarray) -> np.ndarray:
-        """``(N, 3)``: the world point ``point`` in the frame's coordinates, ``Rᵀ (point − t)``, per row of ``qs``.
+        """``(N, 3)``: the world ``point`` in the frame's coordinates, ``Rᵀ (point − t)``, per row of ``qs``.
 
         What :meth:`poses` gives, computed on the point instead of the pose: the inverse
         of ``T = Π_k (M_k exp(q_k ŝ_k)) · T_tip`` applied to the point, factor by factor

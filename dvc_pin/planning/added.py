@@ -53,7 +53,7 @@ class _Pool:
         self.treed = 0
 
     def candidates(self, Q: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray]:
-        """Pool positions ``(B, m)`` holding each row of ``Q``'s ``k`` nearest pool points, and their distances.
+        """Pool positions ``(B, m)`` holding each row of ``Q``'s ``k`` nearest pool points, and distances.
 
         The ``k`` nearest among the points in the k-d tree (an exact search) and every
         point past it (at most :data:`TREE_TAIL`; more, and the tree is rebuilt over the
@@ -141,8 +141,8 @@ def _add_vertices(query: Query, Q: np.ndarray, k: int, join_ends: bool, near_end
     new_ids: list[int] = []
     for i, q in enumerate(Q):
         new_id = first + i
-        for j, d in zip(ids[i, :m[i]].tolist(), d_near[i, :m[i]].tolist(), strict=True):
-            query._overlay.add_edge(new_id, j, _edge_data(d))
+        weights = d_near[i, :m[i]].tolist()
+        query._overlay.add_edges(new_id, ids[i, :m[i]].tolist(), [_edge_data(d) for d in weights])
         extra[new_id] = q
         pool.append(new_id, q)
         for end in (START, GOAL):

@@ -170,7 +170,7 @@ def _join(query: Query, a: int, b: int) -> None:
         if other >= 0:
             query._overlay.join(end, other, data)
     else:
-        query._overlay.add_edge(a, b, data)
+        query._overlay.add_edges(a, [b], [data])
 
 
 def _draw(query: Query, rng: np.random.Generator, round_: int, deadline: float) -> int:

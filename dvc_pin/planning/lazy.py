@@ -192,6 +192,7 @@ def lazy_search(query: Query, t0: float) -> PlanResult:
     arrays: SubgraphArrays | None = None
     seeing_edges = _seeing_edges(query, mask)
     arrays_extra = 0
+    logged: list[np.ndarray] = []  # the overlay's logged edges as (u, v, w) arrays, in order
     swept = False
     passed = np.empty(0, dtype=np.int64)
 
@@ -207,7 +208,7 @@ def lazy_search(query: Query, t0: float) -> PlanResult:
         query._calls += 1
         if arrays is None or len(extra) != arrays_extra:  # dynamic sampling changed the graph
             arrays_extra = len(extra)
-            arrays = _subgraph(query, mask, seeing_edges)
+            arrays = _subgraph(query, mask, seeing_edges, logged)
             swept = False
         if not swept and query._calls > BULK_AFTER:  # many rejections: test every edge at once
             passed = _sweep(query, arrays, passed)
@@ -356,15 +357,20 @@ def _seeing_edges(query: Query, mask: np.ndarray) -> tuple[np.ndarray, np.ndarra
     return u[base], v[base], w[base]
 
 
-def _subgraph(query: Query, mask: np.ndarray,
-              seeing_edges: tuple[np.ndarray, np.ndarray, np.ndarray]) -> SubgraphArrays:
+def _subgraph(query: Query, mask: np.ndarray, seeing_edges: tuple[np.ndarray, np.ndarray, np.ndarray],
+              logged: list[np.ndarray]) -> SubgraphArrays:
     """The seeing subgraph with the query's ends and added vertices, as arrays.
 
     ``seeing_edges`` (:func:`_seeing_edges`), then the edges of the start, the goal and
-    the vertices dynamic sampling added (the overlay's).
+    the vertices dynamic sampling added (the overlay's log; ``logged`` holds the part of
+    it converted by earlier calls, and gets the rest appended, so each is converted once).
     """
     rows = [(a, b, data["weight"]) for a in (START, GOAL) for b, data in query._overlay.neighbours(a)]
-    more = np.array(rows + query._overlay.log, dtype=float).reshape(-1, 3)  # the overlay's edges, once each
+    log = query._overlay.log
+    done = sum(len(x) for x in logged)
+    if len(log) > done:
+        logged.append(np.array(log[done:], dtype=float).reshape(-1, 3))
+    more = np.concatenate([np.array(rows, dtype=float).reshape(-1, 3), *logged])
     u, v, w = seeing_edges
     nodes = [START, GOAL, *np.flatnonzero(mask).tolist(), *query.extra_vertices]
     return SubgraphArrays(nodes, np.concatenate([u, more[:, 0].astype(np.int64)]),

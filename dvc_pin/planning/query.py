@@ -88,11 +88,13 @@ class GraphOverlay:
         ends = self._to_ends.get(u)
         return itertools.chain(base, ends) if ends else base
 
-    def add_edge(self, u: int, v: int, data: EdgeData) -> None:
-        """Add the edge ``u``–``v`` of a vertex the query added (both ids ``>= 0``)."""
-        self.extra.setdefault(u, {})[v] = data
-        self.extra.setdefault(v, {})[u] = data
-        self.log.append((u, v, data["weight"]))
+    def add_edges(self, u: int, vs: Iterable[int], datas: Iterable[EdgeData]) -> None:
+        """Add the edges ``u``–``v``, ``v`` in ``vs`` (data ``datas``), of vertices the query added."""
+        mine, extra, log = self.extra.setdefault(u, {}), self.extra, self.log
+        for v, data in zip(vs, datas, strict=True):
+            mine[v] = data
+            extra.setdefault(v, {})[u] = data
+            log.append((u, v, data["weight"]))
 
     def edge(self, u: int, v: int) -> EdgeData:
         """The data of the edge ``u``–``v`` (read only)."""
