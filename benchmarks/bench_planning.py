@@ -52,10 +52,23 @@ uniform queries lost take 0.5 s unloaded): the budget is wall time, so the defau
 The issue's figures are for 1000 vertices / 100 neighbours, eager. ``--small`` runs 200 / 20
 (a quick look on a shared machine).
 
-BLAS threads cost more than they give on the planner's small arrays on a shared 2-core
-machine (median lazy query 57 ms with them, 46 ms with ``OPENBLAS_NUM_THREADS=1``, the
-same run otherwise; the CPU-time column shows the extra threads' work): run it with
-``OPENBLAS_NUM_THREADS=1 OMP_NUM_THREADS=1`` for query figures.
+Since then the lazy queries lost most of their fixed and per-vertex costs: the products
+of the batched FK and of the kept edge poses by small matrices run on one BLAS thread
+(:func:`~dvc_pin._blas.thin_matmul`; OpenBLAS threads on these thin shapes cost a loaded
+2-core machine more than they give: median uniform query 78 ms with them, 44 ms with
+``OPENBLAS_NUM_THREADS=1`` before the change, the same either way after it), the
+target's camera-frame position is computed on the point, not the pose
+(:meth:`~dvc_pin.kinematics.CameraChain.point_in_frame`), the frustum's minimum over its
+faces avoids numpy's slow short-axis reduction (:func:`~dvc_pin._blas.row_min`), and
+dynamic sampling joins its vertices from a k-d tree, a steered chain in one batch, and
+rebuilds the subgraph without re-reading its edges. The same vertices, edges and paths;
+back to back with the code before (lazy only, 3 runs each, load 2.2–2.5 on 2 cores):
+any 94–115 ms median, 2.1–3.6 s slowest before, 37–59 ms and 1.4–2.4 s after; uniform
+120–131 ms and 5.2–6.0 s before, 67–79 ms and 3.4–3.7 s after. At load about 1: uniform
+70 ms and 4.8 s before, 46 ms and 2.5 s after part of the change. The slowest uniform
+query (index 6) needs 6 rounds and 3246 dynamic vertices; its time is spread over
+dynamic sampling's FK, IK and steering, the inner-point sweep of its 70,000 new edges,
+collision tests of the drawn vertices and Python bookkeeping.
 
 ``--cache DIR`` keeps the built roadmaps in ``DIR`` (one ``.npz`` per sampler, size, seed
 and laziness) and loads them on the next run, printing the build figures stored with them:
