@@ -310,6 +310,8 @@ def commit_vertices(roadmap: Roadmap, query: Query, keep: Iterable[int] | None =
         added: list[tuple[int, int, float]] = []
         seen: set[tuple[int, int]] = set()
         for u, nbrs in query._overlay.extra.items():
+            if u >= query.n_base and u not in remap:
+                continue  # a vertex not kept: every edge of it is dropped
             for v, data in nbrs.items():
                 k = edge_key(u, v)
                 dropped = (u >= query.n_base and u not in remap) or (v >= query.n_base and v not in remap)
