@@ -64,8 +64,10 @@ dynamic sampling joins its vertices from a k-d tree, a steered chain in one batc
 rebuilds the subgraph without re-reading its edges. The same vertices, edges and paths;
 back to back with the code before (lazy only, 3 runs each, load 2.2–2.5 on 2 cores):
 any 94–115 ms median, 2.1–3.6 s slowest before, 37–59 ms and 1.4–2.4 s after; uniform
-120–131 ms and 5.2–6.0 s before, 67–79 ms and 3.4–3.7 s after. At load about 1: uniform
-70 ms and 4.8 s before, 46 ms and 2.5 s after part of the change. The slowest uniform
+120–131 ms and 5.2–6.0 s before, 67–79 ms and 3.4–3.7 s after. At load 1.2–1.5 (2 runs
+each): any 42 ms (CPU 77–79 ms: BLAS threads on the other core) and 1.8–2.1 s before, 33–37
+ms and 1.34–1.36 s after; uniform 42–44 ms (CPU 75–78 ms) and 2.8 s before, 39–40 ms and
+1.76–1.77 s after. The slowest uniform
 query (index 6) needs 6 rounds and 3246 dynamic vertices; its time is spread over
 dynamic sampling's FK, IK and steering, the inner-point sweep of its 70,000 new edges,
 collision tests of the drawn vertices and Python bookkeeping.
