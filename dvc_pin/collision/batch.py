@@ -46,9 +46,9 @@ never reached the cap.
 **Cheap bounds in place of coal** (``skip=True``, default from :data:`SKIP_FROM`
 segments). At a midpoint, a primitive pair's cheap clearance ``c`` (at most the
 checker's ``d``: :mod:`~.primitive_bounds`) replaces coal's where ``c > padding +
-tolerance``; coal is asked for the other open pairs. Every Eq. (1) test still uses lower bounds of
-the distances at its piece's ends, all the engine's proof needs: the certificate is
-sound. Against the engine: a test passes only if it passes with the larger ``d``
+tolerance``; coal is asked for the other open pairs. Every Eq. (1) test still uses
+lower bounds of the distances at its piece's ends, all the engine's proof needs: the
+certificate is sound. Against the engine: a test passes only if it passes with the larger ``d``
 (``room`` grows with ``d``; the tight ℓ is tried wherever it was, ``room > try_tight ·
 ℓ`` holding still), so every piece the engine splits the batch splits too: its tree
 holds the engine's, with every midpoint the engine samples. A sample the engine fails

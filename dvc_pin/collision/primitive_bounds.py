@@ -195,17 +195,13 @@ class PrimitiveBounds:
         X, N = self._flat_poses(qs), len(qs)
         k, c = sample[use], channels[use]
         a, b, half = self.first[c], self.second[c], self.half[c]
+        at_a, at_b = self._index(k, a, N), self._index(k, b, N)
         raw = np.empty(c.size)
-        h = np.flatnonzero(half)
-        if h.size:
-            kh, ah, bh = k[h], a[h], b[h]
-            X_a, X_b = np.take(X, self._index(kh, ah, N), axis=2), np.take(X, self._index(kh, bh, N), axis=2)
-            raw[h] = self._to_halfspace(X_a[:, :3], X_a[:, 3], X_b[:, :3], X_b[:, 3], ah, bh)
-        s = np.flatnonzero(~half)
-        if s.size:
-            ks, as_, bs = k[s], a[s], b[s]
-            X_a, X_b = np.take(X, self._index(ks, as_, N), axis=2), np.take(X, self._index(ks, bs, N), axis=2)
-            raw[s] = self._solids(X_a[:, :3], X_a[:, 3], X_b[:, :3], X_b[:, 3], as_, bs)
+        for part, bound in ((np.flatnonzero(half), self._to_halfspace),
+                            (np.flatnonzero(~half), self._solids)):
+            if part.size:
+                X_a, X_b = np.take(X, at_a[part], axis=2), np.take(X, at_b[part], axis=2)
+                raw[part] = bound(X_a[:, :3], X_a[:, 3], X_b[:, :3], X_b[:, 3], a[part], b[part])
         raw -= 1e-9 + 1e-12 * self.scale[c]
         out[use] = raw - (self.gap[c] / np.maximum(raw, SQRT_GJK_GAP) + self.rounding[c])
         return out
