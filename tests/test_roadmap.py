@@ -26,6 +26,40 @@ from dvc_pin.planning import BuildStats, PlanResult, Roadmap
 from dvc_pin.planning.storage import checker_settings
 
 
+# ----------------------------------------------------------- candidate edges and the graph
+@pytest.mark.parametrize("n, k", [(2, 5), (40, 3), (300, 12)])
+def test_candidate_pairs_are_the_unique_nearest_neighbour_pairs_in_order(n, k):
+    """Every (i < j) with j among i's k nearest (or i among j's), once, lexicographically."""
+    from dvc_pin.planning.graph import candidate_pairs
+
+    V = np.random.default_rng(n).normal(size=(n, 6))
+    D = np.linalg.norm(V[:, None] - V[None], axis=2)
+    near = np.argsort(D, axis=1, kind="stable")[:, 1:min(k, n - 1) + 1]
+    expected = sorted({(min(i, int(j)), max(i, int(j))) for i in range(n) for j in near[i]})
+    pairs = candidate_pairs(V, k)
+    assert pairs.shape == (len(expected), 2) and pairs.dtype.kind == "i"
+    assert [tuple(p) for p in pairs.tolist()] == expected
+
+
+def test_edge_graph_keeps_the_kept_rows_with_plain_python_figures():
+    from dvc_pin.planning.graph import edge_graph
+
+    pairs = np.array([[0, 1], [0, 2], [1, 3], [2, 3]])
+    verdicts = np.array([[1, 5, 20, 0.25], [0, 3, 9, np.nan], [1, 7, 30, 0.5], [1, 1, 8, 0.125]], dtype=float)
+    graph = edge_graph(5, pairs, np.array([1.0, 2.0, 3.0, 4.0]), verdicts, certified=True)
+    assert sorted(graph.nodes) == [0, 1, 2, 3, 4]
+    assert sorted(graph.edges(data=True)) == [
+        (0, 1, {"weight": 1.0, "certified": True, "evaluations": 5, "distance_queries": 20,
+                "clearance_lower_bound": 0.25}),
+        (1, 3, {"weight": 3.0, "certified": True, "evaluations": 7, "distance_queries": 30,
+                "clearance_lower_bound": 0.5}),
+        (2, 3, {"weight": 4.0, "certified": True, "evaluations": 1, "distance_queries": 8,
+                "clearance_lower_bound": 0.125}),
+    ]
+    figures = [v for *_, d in graph.edges(data=True) for v in d.values()]
+    assert {type(v) for v in figures} == {float, bool, int}
+
+
 # ----------------------------------------------------------- pure graph logic (doubles)
 @dataclass(frozen=True)
 class _Verdict:

@@ -34,8 +34,10 @@ def candidate_pairs(vertices: np.ndarray, k_neighbours: int) -> np.ndarray:
     rows = np.repeat(np.arange(n), k + 1)
     cols = idx.reshape(-1)
     mask = (cols != rows) & (cols < n)
-    pairs = np.stack([np.minimum(rows, cols), np.maximum(rows, cols)], axis=1)[mask]
-    return np.unique(pairs, axis=0)
+    rows, cols = rows[mask], cols[mask]
+    # one integer key per pair, i n + j: its order is the pairs' lexicographic one
+    keys = np.unique(np.minimum(rows, cols) * n + np.maximum(rows, cols))
+    return np.stack(np.divmod(keys, n), axis=1)
 
 
 def unchecked_verdicts(n_edges: int) -> np.ndarray:
@@ -62,11 +64,15 @@ def edge_graph(
     graph = nx.Graph()
     graph.add_nodes_from(range(n_vertices))
     keep = verdicts[:, 0] > 0.5
-    for (i, j), w, row in zip(pairs[keep], weights[keep], verdicts[keep], strict=True):
-        graph.add_edge(
-            int(i), int(j), weight=float(w), certified=certified,
-            evaluations=int(row[1]), distance_queries=int(row[2]), clearance_lower_bound=float(row[3]),
-        )
+    rows, ends = verdicts[keep], pairs[keep]
+    counts = rows[:, 1:3].astype(np.int64)
+    columns = (ends[:, 0].tolist(), ends[:, 1].tolist(), weights[keep].tolist(),
+               counts[:, 0].tolist(), counts[:, 1].tolist(), rows[:, 3].tolist())
+    graph.add_edges_from(
+        (i, j, {"weight": w, "certified": certified, "evaluations": e, "distance_queries": d,
+                "clearance_lower_bound": c})
+        for i, j, w, e, d, c in zip(*columns, strict=True)
+    )
     return graph
 
 
