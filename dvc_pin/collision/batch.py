@@ -16,9 +16,8 @@ times the segment's config-independent ℓ (``min(C_1 |Δq|, C_2 |Δq|)``,
 envelope ``E(s) = min(A + T s, B − T s)`` of the radii ``D`` at the segment's ends (one
 batched :meth:`~dvc_pin.travel.body.MotionBounds.radii_of` for the ends without radii),
 the tent integral with slopes ``w T``, capped by ``r_j``, summed with weights ``w
-|Δq_j|`` over each direction's joints. The elementwise operations are the provider's,
-in its order; the sums over the joints may be ordered differently (a BLAS product
-there), so ℓ is the provider's to rounding (~1e-16).
+|Δq_j|`` over each direction's joints. The elementwise operations are the provider's, in
+its order; the sums over the joints are one product (ordered otherwise): ℓ to ~1e-16.
 
 **Soundness.** A segment is answered certified only when no item of it is left open:
 each piece's two halves partition it, an item is a pair still open on its piece, and a
@@ -67,6 +66,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import pinocchio as pin
 
+from dvc_pin._blas import thin_matmul
 from dvc_pin.collision.cache import EndpointEntry
 from dvc_pin.collision.primitive_bounds import primitive_bounds
 from dvc_pin.errors import BadParameterError
@@ -182,7 +182,7 @@ class _Batch:
             self.bounds = bounds
             self.n = n
             self.dir_1, self.dir_2 = travel.directions[:, 0], travel.directions[:, 1]
-            self.dir_geom, self.dir_mask = bounds.dir_geom, bounds.dir_mask
+            self.flat_directions = travel.flat_directions
             self.r_flat = bounds.r_independent.ravel()
             self.prismatic_flat = travel.prismatic[travel.flat_joint]
             self.any_prismatic = travel.any_prismatic
@@ -279,7 +279,7 @@ class _Batch:
         # each direction's sum over its joints (one geometry's n radii, masked), times w |Δq_j|
         radius = radius.reshape(pieces.size, -1, self.n)
         radius *= self.steps[seg][:, None, :]
-        sums = np.einsum("kdn,dn->kd", radius[:, self.dir_geom], self.dir_mask)  # (pieces, directions)
+        sums = thin_matmul(radius.reshape(pieces.size, -1), self.flat_directions)  # (pieces, directions)
         c = it_ch[ni]
         tight = sums[row, self.dir_1[c]]
         if self.has_self:

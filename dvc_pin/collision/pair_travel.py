@@ -97,6 +97,7 @@ class PairTravel:
         flat = np.zeros((len(directions), G * n))
         for i, g in enumerate(bounds.dir_geom):
             flat[i, g * n:(g + 1) * n] = bounds.dir_mask[i]
+        self.flat_directions = np.ascontiguousarray(flat.T)  # (G n, directions): each one's joints
         self.flat_mask_1 = np.ascontiguousarray(flat[self._dir1].T)
         self.flat_mask_2 = np.ascontiguousarray(flat[self._dir2].T)
         self.flat_mask_12 = (
