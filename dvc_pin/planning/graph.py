@@ -64,15 +64,9 @@ def edge_graph(
     graph = nx.Graph()
     graph.add_nodes_from(range(n_vertices))
     keep = verdicts[:, 0] > 0.5
-    rows, ends = verdicts[keep], pairs[keep]
-    counts = rows[:, 1:3].astype(np.int64)
-    columns = (ends[:, 0].tolist(), ends[:, 1].tolist(), weights[keep].tolist(),
-               counts[:, 0].tolist(), counts[:, 1].tolist(), rows[:, 3].tolist())
-    graph.add_edges_from(
-        (i, j, {"weight": w, "certified": certified, "evaluations": e, "distance_queries": d,
-                "clearance_lower_bound": c})
-        for i, j, w, e, d, c in zip(*columns, strict=True)
-    )
+    rows = verdicts[keep]
+    _add_edges(graph, pairs[keep], weights[keep], np.full(len(rows), certified), rows[:, 1], rows[:, 2],
+               rows[:, 3])
     return graph
 
 
@@ -112,15 +106,22 @@ def graph_from_arrays(arrays: dict[str, np.ndarray]) -> nx.Graph:
     """The graph :func:`graph_to_arrays` wrote: nodes ``0..N-1``, edges in file order."""
     graph = nx.Graph()
     graph.add_nodes_from(range(len(arrays["vertices"])))
-    for (u, v), w, c, e, dq, mc in zip(
-        arrays["edges"], arrays["weights"], arrays["certified"], arrays["evaluations"],
-        arrays["distance_queries"], arrays["clearance_lower_bound"], strict=True,
-    ):
-        graph.add_edge(
-            int(u), int(v), weight=float(w), certified=bool(c), evaluations=int(e),
-            distance_queries=int(dq), clearance_lower_bound=float(mc),
-        )
+    _add_edges(graph, arrays["edges"], arrays["weights"], arrays["certified"], arrays["evaluations"],
+               arrays["distance_queries"], arrays["clearance_lower_bound"])
     return graph
+
+
+def _add_edges(graph: nx.Graph, ends, weights, certified, evaluations, queries, clearances) -> None:
+    """Edges ``ends[k]`` with their attributes (plain Python values), in order, in one call."""
+    ends = np.asarray(ends, dtype=np.int64).reshape(-1, 2)
+    columns = (ends[:, 0].tolist(), ends[:, 1].tolist(), np.asarray(weights, float).tolist(),
+               np.asarray(certified, bool).tolist(), np.asarray(evaluations).astype(np.int64).tolist(),
+               np.asarray(queries).astype(np.int64).tolist(), np.asarray(clearances, float).tolist())
+    graph.add_edges_from(
+        (u, v, {"weight": w, "certified": c, "evaluations": e, "distance_queries": q,
+                "clearance_lower_bound": m})
+        for u, v, w, c, e, q, m in zip(*columns, strict=True)
+    )
 
 
 def settle_lazy_edges(graph: nx.Graph, verdicts: Mapping[tuple[int, int], SegmentCollision]) -> None:
