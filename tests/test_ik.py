@@ -111,6 +111,8 @@ def test_batched_jacobians_are_pinocchios(name, request):
         np.testing.assert_allclose(J_i, expected[:, chain.q_index], atol=1e-12)
         np.testing.assert_allclose(t_i, robot.data.oMf[frame_id].translation, atol=1e-12)
         np.testing.assert_allclose(R_i, robot.data.oMf[frame_id].rotation, atol=1e-12)
+    R_fk, t_fk = chain.poses(qs)  # the same products in the same order: the same bits
+    assert np.array_equal(R, R_fk) and np.array_equal(t, t_fk)
 
 
 @pytest.mark.parametrize("name", ["irb6600", "ur5"])

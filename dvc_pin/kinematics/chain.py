@@ -153,20 +153,23 @@ class CameraChain:
         t = np.zeros((n, 3))
         axes = np.empty((self.m, n, 3))
         origins = np.empty((self.m, n, 3))
-        for k, link in enumerate(self.links):
-            t = t + R @ link.translation
-            R = R @ link.rotation
-            axes[k] = R @ link.axis
+
+        def times(R: np.ndarray, M: np.ndarray) -> np.ndarray:  # R @ M for one constant M
+            return thin_matmul(R.reshape(-1, 3), M).reshape(R.shape[:-1] + M.shape[1:])
+
+        for k, link in enumerate(self.links):  # the products of :meth:`poses`, in its order
+            t = t + times(R, link.translation[:, None])[..., 0]
+            R = times(R, link.rotation)
+            axes[k] = times(R, link.axis[:, None])[..., 0]  # exp(q K) keeps the joint's axis
             origins[k] = t
             qk = qs[:, link.q_index]
             if link.revolute:
-                rot = (np.eye(3) + np.sin(qk)[:, None, None] * link.K
-                       + (1.0 - np.cos(qk))[:, None, None] * link.K2)
-                R = R @ rot
+                R = (R + np.sin(qk)[:, None, None] * times(R, link.K)
+                     + (1.0 - np.cos(qk))[:, None, None] * times(R, link.K2))
             else:
                 t = t + axes[k] * qk[:, None]
-        t = t + R @ self.tip_translation
-        R = R @ self.tip_rotation
+        t = t + times(R, self.tip_translation[:, None])[..., 0]
+        R = times(R, self.tip_rotation)
         J = np.zeros((n, 6, self.m))
         rev = np.array([bool(link.revolute) for link in self.links], dtype=bool)
         z, r = axes[rev], t - origins[rev]  # (revolute links, n, 3): one cross product for all
