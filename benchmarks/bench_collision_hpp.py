@@ -20,6 +20,11 @@ checker (no remembered ends), fastest of ``--rounds``: its mean ms per path is t
 call's time over the paths, and its verdicts must equal the path-by-path ones (a
 mismatch is printed). It has no per-path times, so no median or slowest-1% figure.
 
+Before the timed loop every method checks one more free path, untimed, that is not among
+the timed ones (first-call costs: each checker's per-thread Pinocchio data, coal's and
+numpy's first calls; HPP's too), and the checkers' remembered segment ends are then
+cleared, so no method's first timed path carries a warm-up and every method starts alike.
+
 Printed per method: mean and median ms per path, the per-path time ratio to HPP
 Progressive (median) and the ratio of the means, the share of the total time taken by
 the slowest 1% of paths, coal queries per path and µs per query (dvc_pin), and how many
@@ -29,6 +34,11 @@ by coal's exact mesh collision test at ``--dense`` evenly spaced configurations;
 encloses its mesh, so hull-free must be mesh-free). Run:
 
     python benchmarks/bench_collision_hpp.py [--paths 200] [--dense 2000] [--seed 0] [--no-exact]
+        [--clock cpu]
+
+``--clock cpu`` times with the process's CPU time (``time.process_time``) instead of the
+wall clock: on a shared machine the wall clock also counts the time other processes hold
+the core, which swings a single path's time by 2× and moves the slowest-1% share.
 """
 
 from __future__ import annotations
@@ -78,6 +88,17 @@ def hpp_validators(scene):
     return steer, validators
 
 
+def warm_up(checkers, hpp, q_a, q_b):
+    """Check one path with every method, untimed, then forget the checkers' remembered ends."""
+    for checker in checkers.values():
+        checker.check(q_a, q_b)
+        checker.endpoint_cache.clear()
+    if hpp:
+        steer, validators = hpp
+        for validator in validators.values():
+            validator.validate(steer.steer(q_a, q_b), False)
+
+
 def free_paths(robot, checker, rng, n):
     qs = []
     while len(qs) < 2 * n:
@@ -103,6 +124,8 @@ def main(argv=None):
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--rounds", type=int, default=3, help="rounds of the at-once timing (fastest kept)")
     parser.add_argument("--no-exact", action="store_true", help="skip the exact-mesh column (slow)")
+    parser.add_argument("--clock", choices=("wall", "cpu"), default="wall",
+                        help="wall clock (default) or the process's CPU time")
     args = parser.parse_args(argv)
     rng = np.random.default_rng(args.seed)
     scene = load_scene("ur5_boxes")
@@ -115,12 +138,15 @@ def main(argv=None):
     if args.no_exact:
         del checkers["dvc_pin mesh, exact"]
     paths = free_paths(robot, mesh, rng, args.paths)
+    (warm_path,) = free_paths(robot, mesh, rng, 1)  # drawn after the timed ones: they are unchanged
     hpp = hpp_validators(scene)
+    warm_up(checkers, hpp, *warm_path)
+    tiers_before = mesh.pair_distances.tier_counts()
     names = list(checkers) + (list(hpp[1]) if hpp else [])
     times = {k: np.zeros(len(paths)) for k in names}
     free = {k: np.zeros(len(paths), dtype=bool) for k in names}
     queries = {k: np.zeros(len(paths)) for k in checkers}
-    clock = time.perf_counter
+    clock = time.process_time if args.clock == "cpu" else time.perf_counter
     for i, (q_a, q_b) in enumerate(paths):
         for name, checker in checkers.items():
             t = clock()
@@ -137,14 +163,16 @@ def main(argv=None):
                 free[name][i] = ok
 
     reference = "HPP Progressive(0.001)" if hpp else "dvc_pin hull"
+    n_slow = max(1, len(paths) // 100)
     print(f"\n== UR5 among three boxes, self-collision, {len(paths)} paths, "
-          f"{mesh.n_channels} pairs (dvc_pin); ratios against {reference}")
+          f"{mesh.n_channels} pairs (dvc_pin); ratios against {reference}; {args.clock} clock; "
+          f"slow 1% = the share of the {n_slow} slowest paths")
     print(f"{'method':<26}{'mean ms':>9}{'median ms':>11}{'ratio med':>11}{'ratio mean':>12}"
           f"{'slow 1%':>9}{'queries':>9}{'us/query':>10}{'free':>6}")
     ref = times[reference]
     for name in names:
         t = times[name]
-        slow = np.sort(t)[-max(1, len(t) // 100):].sum() / t.sum()
+        slow = np.sort(t)[-n_slow:].sum() / t.sum()
         q = queries.get(name)
         per_query = f"{1e6 * t.sum() / q.sum():>10.1f}" if q is not None and q.sum() else f"{'-':>10}"
         n_queries = f"{q.mean():>9.0f}" if q is not None else f"{'-':>9}"
@@ -168,7 +196,7 @@ def main(argv=None):
         print(f"{name + ', at once':<26}{1e3 * mean:>9.3f}{'-':>11}{'-':>11}{mean / ref.mean():>12.2f}"
               f"{'-':>9}{rows[:, 2].mean():>9.0f}{1e6 * best / rows[:, 2].sum():>10.1f}"
               f"{int(at_once.sum()):>6}  ({same})")
-    h1, h2, h3 = mesh.pair_distances.tier_counts()
+    h1, h2, h3 = (n - n0 for n, n0 in zip(mesh.pair_distances.tier_counts(), tiers_before, strict=True))
     print(f"mesh cascade: {h1} hull distances, {h2} mesh collision bounds ({100 * h2 / max(h1, 1):.1f}%), "
           f"{h3} exact mesh distances ({100 * h3 / max(h1, 1):.2f}%)")
     lost = int((free["dvc_pin mesh"] & ~free["dvc_pin hull"]).sum())
