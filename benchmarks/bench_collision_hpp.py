@@ -24,6 +24,11 @@ Before the timed loop every method checks one more free path, untimed, that is n
 the timed ones (first-call costs: each checker's per-thread Pinocchio data, coal's and
 numpy's first calls; HPP's too), and the checkers' remembered segment ends are then
 cleared, so no method's first timed path carries a warm-up and every method starts alike.
+The objects alive then (the imported modules', the models', ~87,000) are moved out of the
+garbage collector's reach (``gc.freeze``): a full collection scans them all (~50 ms here),
+and one falling inside a path's timing made that path the slowest of 1000 (75 ms, 61 of
+them the collection, on a path of 15). Collections still run, over the objects the checks
+make, for every method alike.
 
 Printed per method: mean and median ms per path, the per-path time ratio to HPP
 Progressive (median) and the ratio of the means, the share of the total time taken by
@@ -44,6 +49,7 @@ the core, which swings a single path's time by 2× and moves the slowest-1% shar
 from __future__ import annotations
 
 import argparse
+import gc
 import os
 import sys
 import time
@@ -142,6 +148,8 @@ def main(argv=None):
     hpp = hpp_validators(scene)
     warm_up(checkers, hpp, *warm_path)
     tiers_before = mesh.pair_distances.tier_counts()
+    gc.collect()
+    gc.freeze()  # the setup's objects: no full collection scans them inside a path's timing
     names = list(checkers) + (list(hpp[1]) if hpp else [])
     times = {k: np.zeros(len(paths)) for k in names}
     free = {k: np.zeros(len(paths), dtype=bool) for k in names}
