@@ -20,7 +20,8 @@ checker (no remembered ends), fastest of ``--rounds``: its mean ms per path is t
 call's time over the paths, and its verdicts must equal the path-by-path ones (a
 mismatch is printed). It has no per-path times, so no median or slowest-1% figure.
 
-Before the timed loop every method checks one more free path, untimed, that is not among
+Before the timed loop every method checks one more collision-free path (HPP 9.0.2 throws
+``boost::bad_get`` and aborts when the first path it validates collides), untimed, not among
 the timed ones (first-call costs: each checker's per-thread Pinocchio data, coal's and
 numpy's first calls; HPP's too), and the checkers' remembered segment ends are then
 cleared, so no method's first timed path carries a warm-up and every method starts alike.
@@ -144,7 +145,9 @@ def main(argv=None):
     if args.no_exact:
         del checkers["dvc_pin mesh, exact"]
     paths = free_paths(robot, mesh, rng, args.paths)
-    (warm_path,) = free_paths(robot, mesh, rng, 1)  # drawn after the timed ones: they are unchanged
+    warm_path = free_paths(robot, mesh, rng, 1)[0]  # drawn after the timed ones: they are unchanged
+    while not mesh.check(*warm_path).collision_free:  # (HPP 9.0.2 aborts if its first path collides)
+        warm_path = free_paths(robot, mesh, rng, 1)[0]
     hpp = hpp_validators(scene)
     warm_up(checkers, hpp, *warm_path)
     tiers_before = mesh.pair_distances.tier_counts()
