@@ -13,8 +13,8 @@ bounds, cheapest first, and stops as soon as one is large enough (``> refine_bel
    hulls' distance comes from GJK, made a lower bound of ``δ_H`` as every GJK distance
    is (``d − gap / d``, :mod:`dvc_pin.collision.distances`), hence of ``δ``. When the
    meshes are nearly convex (most links) this is within a percent of δ.
-2. **coal's collision query on the meshes, with its distance lower bound** (~10 µs,
-   what HPP asks for). A collision traversal of two BVHs visits bounding-volume (BV)
+2. **coal's collision query on the meshes, with its distance lower bound** (median ~10
+   µs, mean ~40 µs on the UR5's benchmark paths: longer near contact; what HPP asks for). A collision traversal of two BVHs visits bounding-volume (BV)
    pairs and stops descending a pair as soon as its BVs are proven disjoint; what it
    reports in ``CollisionResult.distance_lower_bound`` is the minimum over (i) every BV
    pair it pruned, of the separating-axis gap of the two BVs (a BV encloses its
