@@ -14,21 +14,22 @@ bounds, cheapest first, and stops as soon as one is large enough (``> refine_bel
    is (``d − gap / d``, :mod:`dvc_pin.collision.distances`), hence of ``δ``. When the
    meshes are nearly convex (most links) this is within a percent of δ.
 2. **coal's collision query on the meshes, with its distance lower bound** (median ~10
-   µs, mean ~40 µs on the UR5's benchmark paths: longer near contact; what HPP asks for). A collision traversal of two BVHs visits bounding-volume (BV)
-   pairs and stops descending a pair as soon as its BVs are proven disjoint; what it
-   reports in ``CollisionResult.distance_lower_bound`` is the minimum over (i) every BV
-   pair it pruned, of the separating-axis gap of the two BVs (a BV encloses its
-   triangles, so the gap bounds the distance of everything inside from below), and
-   (ii) every triangle pair it reached, of GJK's distance of the two triangles (or, when
-   GJK stopped early on a separating plane, the plane's support gap ``ω``, a lower
-   bound). Every triangle pair of ``M_a × M_b`` lies under a pruned BV pair or is a
-   reached leaf, so ``δ ≥ min_i δ_i ≥ min_i f(x_i) ≥ f(min_i x_i)`` with ``f(x) = x −
-   gap / max(x, √gap) − rounding`` (``f(x) ≤ x``, nondecreasing; a leaf's GJK value
-   ``x_i`` overstates its distance by at most ``gap / x_i``, and a BV gap or an ``ω`` not
-   at all). So ``f(distance_lower_bound)`` is a lower bound of δ when the query reports
-   no collision; when it reports one, the meshes touch (δ ≈ 0) and the hull bound (≤ δ)
-   is kept. Weaker than the hulls on average (~0.75 δ) but positive where the hulls
-   overlap and the meshes do not (a hand in a concave shoulder).
+   µs, mean ~40 µs on the UR5's benchmark paths: longer near contact; what HPP asks
+   for). A collision traversal of two BVHs visits bounding-volume (BV) pairs and stops
+   descending a pair as soon as its BVs are proven disjoint; what it reports in
+   ``CollisionResult.distance_lower_bound`` is the minimum over (i) every BV pair it
+   pruned, of the separating-axis gap of the two BVs (a BV encloses its triangles, so
+   the gap bounds the distance of everything inside from below), and (ii) every triangle
+   pair it reached, of GJK's distance of the two triangles (or, when GJK stopped early
+   on a separating plane, the plane's support gap ``ω``, a lower bound). Every triangle
+   pair of ``M_a × M_b`` lies under a pruned BV pair or is a reached leaf, so ``δ ≥
+   min_i δ_i ≥ min_i f(x_i) ≥ f(min_i x_i)`` with ``f(x) = x − gap / max(x, √gap) −
+   rounding`` (``f(x) ≤ x``, nondecreasing; a leaf's GJK value ``x_i`` overstates its
+   distance by at most ``gap / x_i``, and a BV gap or an ``ω`` not at all). So
+   ``f(distance_lower_bound)`` is a lower bound of δ when the query reports no
+   collision; when it reports one, the meshes touch (δ ≈ 0) and the hull bound (≤ δ) is
+   kept. Weaker than the hulls on average (~0.75 δ) but positive where the hulls overlap
+   and the meshes do not (a hand in a concave shoulder).
 3. **The exact mesh distance** (~300 µs): coal's BVH distance with ``rel_err = abs_err
    = 0`` (prunes a BV pair only when its bound reaches the best distance found), made a
    lower bound by ``f`` (mesh-mesh leaves are closed-form triangle distances, mesh-box
