@@ -90,20 +90,17 @@ class CameraChain:
         R = np.broadcast_to(np.eye(3), (n, 3, 3)).copy()
         t = np.zeros((n, 3))
 
-        def times(R: np.ndarray, M: np.ndarray) -> np.ndarray:  # R @ M for one constant M
-            return thin_matmul(R.reshape(-1, 3), M).reshape(R.shape[:-1] + M.shape[1:])
-
         for link in self.links:
-            t = t + times(R, link.translation[:, None])[..., 0]
-            R = times(R, link.rotation)
+            t = t + _times(R, link.translation[:, None])[..., 0]
+            R = _times(R, link.rotation)
             qk = qs[:, link.q_index]
             if link.revolute:
-                R = (R + np.sin(qk)[:, None, None] * times(R, link.K)
-                     + (1.0 - np.cos(qk))[:, None, None] * times(R, link.K2))
+                R = (R + np.sin(qk)[:, None, None] * _times(R, link.K)
+                     + (1.0 - np.cos(qk))[:, None, None] * _times(R, link.K2))
             else:
-                t = t + times(R, link.axis[:, None])[..., 0] * qk[:, None]
-        t = t + times(R, self.tip_translation[:, None])[..., 0]
-        R = times(R, self.tip_rotation)
+                t = t + _times(R, link.axis[:, None])[..., 0] * qk[:, None]
+        t = t + _times(R, self.tip_translation[:, None])[..., 0]
+        R = _times(R, self.tip_rotation)
         return R, t
 
     def point_in_frame(self, qs: np.ndarray, point: np.ndarray) -> np.ndarray:
@@ -154,22 +151,19 @@ class CameraChain:
         axes = np.empty((self.m, n, 3))
         origins = np.empty((self.m, n, 3))
 
-        def times(R: np.ndarray, M: np.ndarray) -> np.ndarray:  # R @ M for one constant M
-            return thin_matmul(R.reshape(-1, 3), M).reshape(R.shape[:-1] + M.shape[1:])
-
         for k, link in enumerate(self.links):  # the products of :meth:`poses`, in its order
-            t = t + times(R, link.translation[:, None])[..., 0]
-            R = times(R, link.rotation)
-            axes[k] = times(R, link.axis[:, None])[..., 0]  # exp(q K) keeps the joint's axis
+            t = t + _times(R, link.translation[:, None])[..., 0]
+            R = _times(R, link.rotation)
+            axes[k] = _times(R, link.axis[:, None])[..., 0]  # exp(q K) keeps the joint's axis
             origins[k] = t
             qk = qs[:, link.q_index]
             if link.revolute:
-                R = (R + np.sin(qk)[:, None, None] * times(R, link.K)
-                     + (1.0 - np.cos(qk))[:, None, None] * times(R, link.K2))
+                R = (R + np.sin(qk)[:, None, None] * _times(R, link.K)
+                     + (1.0 - np.cos(qk))[:, None, None] * _times(R, link.K2))
             else:
                 t = t + axes[k] * qk[:, None]
-        t = t + times(R, self.tip_translation[:, None])[..., 0]
-        R = times(R, self.tip_rotation)
+        t = t + _times(R, self.tip_translation[:, None])[..., 0]
+        R = _times(R, self.tip_rotation)
         J = np.zeros((n, 6, self.m))
         rev = np.array([bool(link.revolute) for link in self.links], dtype=bool)
         z, r = axes[rev], t - origins[rev]  # (revolute links, n, 3): one cross product for all
@@ -180,6 +174,11 @@ class CameraChain:
         J[:, 3:, rev] = np.transpose(z, (1, 2, 0))
         J[:, :3, ~rev] = np.transpose(axes[~rev], (1, 2, 0))
         return R, t, J
+
+
+def _times(R: np.ndarray, M: np.ndarray) -> np.ndarray:
+    """``R @ M`` for stacked rotations ``R`` (``(N, 3, 3)``) and one constant ``M``, on one BLAS thread."""
+    return thin_matmul(R.reshape(-1, 3), M).reshape(R.shape[:-1] + M.shape[1:])
 
 
 def camera_chain(robot: Robot, frame: str) -> CameraChain:
