@@ -8,7 +8,8 @@ tasks finish in: the roadmap depends on its seed only.
 Where the tasks run:
 
 - :class:`SerialExecutor`: in the calling process, with the caller's checker;
-- the default process pool (``workers > 1``) or any caller's
+- the default process pool (``workers > 1``; its workers keep the memory they free,
+  :mod:`dvc_pin._malloc`) or any caller's
   ``concurrent.futures.Executor`` (a process pool under any start method, a thread pool,
   a dask client's ``get_executor()``): the checker is pickled once, its bytes shipped
   with every chunk and unpickled once per worker process and thread.
@@ -41,6 +42,7 @@ from typing import Any
 
 import numpy as np
 
+from dvc_pin._malloc import keep_freed_memory
 from dvc_pin.planning.protocols import ChecksMany, CollisionChecking, clearance_lower_bound
 
 __all__ = ["CHUNK", "SerialExecutor", "certify_edges", "check_segments"]
@@ -124,7 +126,8 @@ def certify_edges(
         vertices: ``(N, nq)`` configurations.
         pairs: ``(E, 2)`` vertex indices.
         executor: where the chunks run; None: a process pool of ``workers`` processes
-            made and shut down here (or this process when ``workers`` is 1).
+            made and shut down here (or this process when ``workers`` is 1), whose
+            workers keep the memory they free (:func:`~dvc_pin._malloc.keep_freed_memory`).
         progress: show a tqdm progress bar.
         workers: processes of the default pool (default ``os.cpu_count()``); ignored
             when ``executor`` is given.
@@ -140,7 +143,8 @@ def certify_edges(
     own_pool = executor is None
     if executor is None:
         workers = int(workers or os.cpu_count() or 1)
-        executor = cf.ProcessPoolExecutor(max_workers=workers) if workers > 1 else SerialExecutor()
+        executor = (cf.ProcessPoolExecutor(max_workers=workers, initializer=keep_freed_memory) if workers > 1
+                    else SerialExecutor())
     else:
         workers = _executor_workers(executor)
     from tqdm.auto import tqdm
