@@ -1,6 +1,6 @@
 """Roadmap figures in the bin-picking cell (paper §V-B), all measured in one run.
 
-1. Eager build of the 1000-vertex, 100-neighbour roadmap (aim: <= 15 s on 2 cores):
+1. Eager build of the 1000-vertex, 100-neighbour roadmap (aim: <= 6 s on 2 cores):
    edges/s and the split between sampling, neighbour search and edge certification;
    then the same build with ``self_collision=False``, for the cost of the robot's self
    pairs (on by default).
@@ -115,7 +115,7 @@ def main() -> None:
                           k_neighbours=args.neighbours, seed=args.seed, progress=False,
                           workers=args.workers)
     st = eager.stats
-    print("\n[1] eager build, self-collision on (the default; aim <= 15 s on 2 cores)")
+    print("\n[1] eager build, self-collision on (the default; aim <= 6 s on 2 cores)")
     print(f"  total {st.time_total_s:.2f} s: sampling {st.time_sampling_s:.2f} s "
           f"({st.samples_drawn} draws), neighbours {st.time_neighbours_s:.3f} s, "
           f"edge certification {st.time_edges_s:.2f} s on {st.workers} workers")

@@ -7,17 +7,21 @@ block is freed, and it returns the free memory at the top of its heap to the sys
 once that exceeds its *trim threshold*; both thresholds move with the sizes freed
 (glibc's dynamic thresholds). On the batch's pattern the memory keeps going back and
 coming again, and each page that comes again costs a minor page fault (the kernel
-zeroes it): the eager 1000/100 bin build's two workers took ~480,000 minor faults and
-0.8 s of system time, 8 % of their CPU time. With both thresholds fixed (32 MiB and
-128 MiB here) the workers keep what they free and reuse it: ~34,000 faults, 0.1 s of
-system time, and the build took 5.8 s instead of 6.1 s (same run, back to back).
+zeroes it). The eager 1000/100 bin builds on two workers, back to back in one run:
+
+- ``sampler="view"``, seed 7: ~480,000 minor faults and 0.8 s of system time (8 % of
+  the workers' CPU time), 6.1 s; with both thresholds fixed (32 MiB and 128 MiB here)
+  the workers keep what they free and reuse it: ~34,000 faults, 0.1 s, 5.8 s;
+- the defaults (``sampler="joints"``, seed 0), on a busier hour: 0.8–1.0 million
+  faults, 1.4–2.0 s of system time, 8.2–8.4 s; fixed: 22,000–34,000 faults, 0.1 s,
+  7.4 s.
 
 Only the processes dvc_pin starts for itself call it (the default pool of
 :func:`~dvc_pin.planning.parallel.certify_edges`, as its initializer): a worker lives for
 one build, and what it keeps it gives back when it exits. The calling process is never
 changed (a caller checking in its own process can start it with glibc's
 ``MALLOC_MMAP_THRESHOLD_=33554432 MALLOC_TRIM_THRESHOLD_=134217728`` for the same effect:
-the serial build, ``workers=1``, took 9.4 s instead of 10.1 s). The cost is memory: a
+the serial view build, ``workers=1``, took 9.4 s instead of 10.1 s). The cost is memory: a
 worker keeps up to :data:`TRIM_THRESHOLD` of freed heap.
 """
 
