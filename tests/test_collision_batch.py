@@ -6,8 +6,9 @@ clearance lower bound; for every other, "not certified". With them (``skip=True`
 place of coal where clear of the failure level), the same verdicts, at least as many
 Eq. (1) tests (a tree holding the engine's), far fewer queries, and clearance bounds
 that pass a dense re-check on the checker's own geometry (as every certified segment
-must); capped segments get the per-segment answer exactly; threads and
-``check_segments`` give the same rows.
+must); pieces :data:`~dvc_pin.collision.batch.CHEAP_DEPTH` halvings deep ask coal, and a
+segment's row does not depend on the segments batched with it; capped segments get the
+per-segment answer exactly; threads and ``check_segments`` give the same rows.
 """
 
 from __future__ import annotations
@@ -21,7 +22,8 @@ from _threads import race
 
 from dvc_pin import CollisionChecker, load_scene
 from dvc_pin._resources import example_robot_data_share
-from dvc_pin.collision.batch import check_batch
+from dvc_pin.collision import batch
+from dvc_pin.collision.batch import SKIP_FROM, check_batch
 from dvc_pin.collision.primitive_bounds import primitive_bounds
 from dvc_pin.errors import BadParameterError, ConfigurationError
 from dvc_pin.planning.parallel import check_segments
@@ -236,6 +238,25 @@ def test_threads_give_the_serial_rows_and_check_segments_uses_the_batch():
     np.testing.assert_array_equal(got[0], serial[0::2])
     np.testing.assert_array_equal(got[1], serial[1::2])
     np.testing.assert_array_equal(check_segments(checker, qa, qb), serial)
+
+
+def test_deep_pieces_ask_coal_and_a_segment_keeps_its_row_whatever_beside_it(monkeypatch):
+    _, checker, qa, qb = _bin_segments(96, 41)
+    rows = check_batch(checker, qa, qb)
+    order = np.random.default_rng(0).permutation(len(qa))
+    for got, want in ((check_batch(checker, qa[order], qb[order]), rows[order]),
+                      (check_batch(checker, qa[:SKIP_FROM + 3], qb[:SKIP_FROM + 3]), rows[:SKIP_FROM + 3])):
+        np.testing.assert_array_equal(got[:, :3], want[:, :3])  # the bound's sums: ordered otherwise
+        np.testing.assert_allclose(got[:, 3], want[:, 3], rtol=1e-12, atol=0)
+    free = rows[:, 0] == 1
+    assert 0 < free.sum() < len(qa)
+    monkeypatch.setattr(batch, "CHEAP_DEPTH", 0)  # coal at every midpoint: the rows without cheap bounds
+    coal_only = check_batch(checker, qa, qb, skip=False)
+    np.testing.assert_array_equal(check_batch(checker, qa, qb, skip=True), coal_only)
+    monkeypatch.setattr(batch, "CHEAP_DEPTH", 10**6)  # cheap bounds at every depth: fewer queries still
+    everywhere = check_batch(checker, qa, qb)
+    np.testing.assert_array_equal(everywhere[:, 0], rows[:, 0])
+    assert everywhere[free, 2].sum() < rows[free, 2].sum()
 
 
 def test_bad_batches_are_rejected_with_the_reason():

@@ -43,20 +43,23 @@ When the batch certifies with ``E < max_evaluations`` tests, the engine's runnin
 never reached the cap.
 
 **Cheap bounds in place of coal** (``skip=True``, default from :data:`SKIP_FROM`
-segments). At a midpoint, a primitive pair's cheap clearance ``c`` (at most the
-checker's ``d``: :mod:`~.primitive_bounds`) replaces coal's where ``c > padding +
-tolerance``; coal is asked for the other open pairs. Every Eq. (1) test still uses
-lower bounds of the distances at its piece's ends, all the engine's proof needs: the
-certificate is sound. Against the engine: a test passes only if it passes with the larger ``d``
-(``room`` grows with ``d``; the tight ℓ is tried wherever it was, ``room > try_tight ·
-ℓ`` holding still), so every piece the engine splits the batch splits too: its tree
-holds the engine's, with every midpoint the engine samples. A sample the engine fails
-(``d ≤ padding + tolerance``) has ``c ≤ d``, so the batch asks coal there and fails it
-too. So the engine's refusals are the batch's; a segment the engine certifies the
-batch certifies, unless an extra sample has coal's clearance within ``tolerance`` of
-the padding (the engine proved the distance above it): refused, or the cap is reached
-(``check`` answers). Eq. (1) tests: at least the engine's (bin cell: 294 against 281 an
-edge); coal queries at midpoints: far fewer (0.4 against 47.5); clearance bounds: certified.
+segments), at the midpoints of pieces fewer than :data:`CHEAP_DEPTH` halvings deep
+(deeper, a level holds few items, and the bounds' fixed cost of ~60 array operations a
+level outweighs the coal queries they save; the depth, not the count, so that a
+segment's figures do not depend on the segments beside it). There, a primitive pair's
+cheap clearance ``c`` (at most the checker's ``d``: :mod:`~.primitive_bounds`) replaces
+coal's where ``c > padding + tolerance``; coal is asked for the other open pairs. Every
+Eq. (1) test still uses lower bounds of the distances at its piece's ends, all the
+engine's proof needs: the certificate is sound. Against the engine: a test passes only
+if it passes with the larger ``d`` (``room`` grows with ``d``; the tight ℓ is tried
+wherever it was, ``room > try_tight · ℓ`` holding still), so every piece the engine
+splits the batch splits too: its tree holds the engine's, with every midpoint the engine
+samples. A sample the engine fails (``d ≤ padding + tolerance``) has ``c ≤ d``, so the
+batch asks coal there and fails it too. So the engine's refusals are the batch's; a
+segment the engine certifies the batch certifies, unless an extra sample has coal's
+clearance within ``tolerance`` of the padding (the engine proved the distance above
+it): refused, or the cap is reached (``check`` answers). On 2000 bin edges: Eq. (1) tests
+1.049 times the engine's, coal queries at midpoints 2.1 an edge (engine: 124.3).
 """
 
 from __future__ import annotations
@@ -74,13 +77,14 @@ from dvc_pin.errors import BadParameterError
 if TYPE_CHECKING:
     from dvc_pin.collision.checker import CollisionChecker
 
-__all__ = ["BATCH_BOUNDS", "check_batch"]
+__all__ = ["BATCH_BOUNDS", "CHEAP_DEPTH", "check_batch"]
 
 BATCH_BOUNDS = ("tight", "independent")
 """The bound choices :func:`check_batch` certifies level by level (others: one by one)."""
 
 _OPEN, _FAILED, _FALLBACK = 0, 1, 2
 SKIP_FROM = 32  # below, coal only (ms/edge cheap/coal: .80/.65 at 16, .52/.52 at 32, .35/.46 at 64)
+CHEAP_DEPTH = 6  # pieces this deep ask coal (2000 bin edges, ms/edge: .218 at every depth, .186-.202)
 
 
 def check_batch(checker: CollisionChecker, q_a: Any, q_b: Any, *, skip: bool | None = None) -> np.ndarray:
@@ -110,9 +114,7 @@ def check_batch(checker: CollisionChecker, q_a: Any, q_b: Any, *, skip: bool | N
 
     robot = checker.robot
     if len(q_a) != len(q_b):
-        raise BadParameterError(
-            f"q_a and q_b must hold as many configurations, got {len(q_a)} and {len(q_b)}"
-        )
+        raise BadParameterError(f"q_a and q_b must hold as many configurations: {len(q_a)} and {len(q_b)}")
     qa, qb = _checked(robot, q_a, "q_a"), _checked(robot, q_b, "q_b")
     # a check of its own (a subclass's, or one set on the instance) is called per segment
     plain = getattr(checker.check, "__func__", None) is CollisionChecker.check
@@ -320,6 +322,7 @@ class _Batch:
         it_db = self.end_d[self.end_b[it_seg], it_ch]
         pc_seg, pc_s0, pc_s1 = live, np.zeros(live.size), np.ones(live.size)
         it_ell, it_w = self._ell(it_seg, it_ch, it_piece, pc_seg, pc_s0, pc_s1)
+        self.depth = 0  # of the level's pieces: halvings from their segment
         while it_seg.size:
             slack = self._slack(it_da, it_db, it_ell, (it_piece, it_ch, it_w, pc_seg, pc_s0, pc_s1))
             closed = slack > 0.0
@@ -365,6 +368,7 @@ class _Batch:
             it_da = np.concatenate([d_a[alive], d_mid[alive]])
             it_db = np.concatenate([d_mid[alive], d_b[alive]])
             it_ell, it_w = ell[both], w[both]
+            self.depth += 1
         return self._rows()
 
     def _samples(self, seg, chans, starts, counts, s_mid) -> np.ndarray:
@@ -376,7 +380,7 @@ class _Batch:
         piece = np.repeat(np.arange(seg.size), counts)
         out = np.full(chans.size, np.nan)
         ask = np.ones(chans.size, dtype=bool)
-        if self.cheap is not None:
+        if self.cheap is not None and self.depth < CHEAP_DEPTH:
             b = self.cheap.at(Q, piece, chans)
             sure = b > self.fail_level
             out[sure] = b[sure]
@@ -411,10 +415,6 @@ class _Batch:
         state = self.state
         state[(state == _OPEN) & (self.evaluations >= self.max_evaluations)] = _FALLBACK
         free = state == _OPEN
-        rows = np.empty((self.B, 4))
-        rows[:, 0] = free
-        rows[:, 1] = self.evaluations
-        rows[:, 2] = self.queries
-        rows[:, 3] = np.where(free, self.lower, np.nan)
+        rows = np.column_stack([free, self.evaluations, self.queries, np.where(free, self.lower, np.nan)])
         return _one_by_one(self.checker, self.qa, self.qb, np.flatnonzero(state == _FALLBACK), rows)
 

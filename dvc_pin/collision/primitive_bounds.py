@@ -43,14 +43,14 @@ covers), and ``f`` increases, ``f(b) − rounding − ε ≤ f(d) − rounding``
 clearance is at most the checker's, hence a lower bound of the true distance.
 
 **In place of coal queries in the batch** (:func:`~dvc_pin.collision.batch.check_batch`,
-``skip=True``). At the midpoint of a piece where a pair is still open, the batch uses
-the cheap clearance ``c`` in place of coal's whenever ``c > padding + tolerance`` (then
-coal's ``d ≥ c`` is above the failure level too), and asks coal otherwise. Since ``c``
-is a lower bound of the distance, every Eq. (1) test made with it is sound; since ``c
-≤ d`` and a test passes only if it passes with the larger ``d``, the batch's bisection
-tree holds the engine's: the batch's module says what that keeps (the verdicts) and
-what it changes (more Eq. (1) tests, far fewer queries, another certified clearance
-lower bound).
+``skip=True``). At the midpoint of a piece where a pair is still open (a piece fewer
+than the batch's ``CHEAP_DEPTH`` halvings deep), the batch uses the cheap clearance
+``c`` in place of coal's whenever ``c > padding + tolerance`` (then coal's ``d ≥ c``
+is above the failure level too), and asks coal otherwise. Since ``c`` is a lower bound
+of the distance, every Eq. (1) test made with it is sound; since ``c ≤ d`` and a test
+passes only if it passes with the larger ``d``, the batch's bisection tree holds the
+engine's: the batch's module says what that keeps (the verdicts) and what it changes
+(more Eq. (1) tests, far fewer queries, another certified clearance lower bound).
 """
 
 from __future__ import annotations
