@@ -84,7 +84,7 @@ BATCH_BOUNDS = ("tight", "independent")
 
 _OPEN, _FAILED, _FALLBACK = 0, 1, 2
 SKIP_FROM = 32  # below, coal only (ms/edge cheap/coal: .80/.65 at 16, .52/.52 at 32, .35/.46 at 64)
-CHEAP_DEPTH = 6  # pieces this deep ask coal (2000 bin edges, ms/edge: .218 at every depth, .186-.202)
+CHEAP_DEPTH = 6  # pieces this deep ask coal (bin edges: 2-14 % less CPU an edge than cheap at every depth)
 
 
 def check_batch(checker: CollisionChecker, q_a: Any, q_b: Any, *, skip: bool | None = None) -> np.ndarray:
