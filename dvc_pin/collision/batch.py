@@ -322,7 +322,7 @@ class _Batch:
         it_db = self.end_d[self.end_b[it_seg], it_ch]
         pc_seg, pc_s0, pc_s1 = live, np.zeros(live.size), np.ones(live.size)
         it_ell, it_w = self._ell(it_seg, it_ch, it_piece, pc_seg, pc_s0, pc_s1)
-        self.depth = 0  # of the level's pieces: halvings from their segment
+        depth = 0  # of the level's pieces: halvings from their segment
         while it_seg.size:
             slack = self._slack(it_da, it_db, it_ell, (it_piece, it_ch, it_w, pc_seg, pc_s0, pc_s1))
             closed = slack > 0.0
@@ -359,7 +359,7 @@ class _Batch:
             ell, w = self._ell(np.concatenate([k_seg, k_seg]), np.concatenate([k_ch, k_ch]),
                                np.concatenate([rank, rank + K]), pc_seg, pc_s0, pc_s1)
             d_a, d_b = it_da[keep], it_db[keep]
-            d_mid = self._samples(seg, k_ch, starts, counts, s_mid[pieces])
+            d_mid = self._samples(seg, k_ch, starts, counts, s_mid[pieces], depth)
             # children: the open items of segments still open, on both halves (their ℓ known)
             alive = np.flatnonzero(state[k_seg] == _OPEN)
             both = np.concatenate([alive, alive + k_seg.size])
@@ -368,10 +368,10 @@ class _Batch:
             it_da = np.concatenate([d_a[alive], d_mid[alive]])
             it_db = np.concatenate([d_mid[alive], d_b[alive]])
             it_ell, it_w = ell[both], w[both]
-            self.depth += 1
+            depth += 1
         return self._rows()
 
-    def _samples(self, seg, chans, starts, counts, s_mid) -> np.ndarray:
+    def _samples(self, seg, chans, starts, counts, s_mid, depth: int) -> np.ndarray:
         """Midpoint clearances: a cheap bound where above the failure level, else coal's.
 
         A failing one (coal's at or below ``padding + tolerance``) fails its segment.
@@ -380,7 +380,7 @@ class _Batch:
         piece = np.repeat(np.arange(seg.size), counts)
         out = np.full(chans.size, np.nan)
         ask = np.ones(chans.size, dtype=bool)
-        if self.cheap is not None and self.depth < CHEAP_DEPTH:
+        if self.cheap is not None and depth < CHEAP_DEPTH:
             b = self.cheap.at(Q, piece, chans)
             sure = b > self.fail_level
             out[sure] = b[sure]
