@@ -1,9 +1,10 @@
 """Roadmap figures in the bin-picking cell (paper §V-B), all measured in one run.
 
-1. Eager build of the 1000-vertex, 100-neighbour roadmap (aim: <= 6 s on 2 cores):
-   edges/s and the split between sampling, neighbour search and edge certification;
-   then the same build with ``self_collision=False``, for the cost of the robot's self
-   pairs (on by default).
+1. Eager build of the 1000-vertex, 100-neighbour roadmap (aim: <= 6 s on 2 cores, at the
+   reference speed of :mod:`_host`, whose factor for this host is printed first and
+   applied to the total as a guide): edges/s and the split between sampling, neighbour
+   search and edge certification; then the same build with ``self_collision=False``, for
+   the cost of the robot's self pairs (on by default).
 2. Lazy build plus one bin-picking query (aim: <= 2 s).
 3. The same query on the same lazy roadmap with every edge checked by dense discrete
    sampling instead (a step of at most 0.01 rad per joint; collision by coal's exact test
@@ -21,6 +22,7 @@ import time
 from dataclasses import dataclass
 
 import numpy as np
+from _host import host_speed
 
 from dvc_pin import solve_ik
 from dvc_pin.camera import PinholeCamera
@@ -109,6 +111,8 @@ def main() -> None:
     q_goal = solve_ik(robot, scene.tool_frame, pick, scene.configurations["pick"], restarts=10).q
     size = f"{args.vertices} vertices x {args.neighbours} neighbours"
     print(f"bin_picking, {size}, seed {args.seed}, {os.cpu_count()} cores")
+    speed = host_speed(collision, q_start)
+    print(speed.describe())
 
     # 1. eager build
     eager = Roadmap.build(robot, scene, collision, n_vertices=args.vertices,
@@ -118,7 +122,8 @@ def main() -> None:
     print("\n[1] eager build, self-collision on (the default; aim <= 6 s on 2 cores)")
     print(f"  total {st.time_total_s:.2f} s: sampling {st.time_sampling_s:.2f} s "
           f"({st.samples_drawn} draws), neighbours {st.time_neighbours_s:.3f} s, "
-          f"edge certification {st.time_edges_s:.2f} s on {st.workers} workers")
+          f"edge certification {st.time_edges_s:.2f} s on {st.workers} workers; "
+          f"~{st.time_total_s / speed.factor:.1f} s at the reference speed")
     print(f"  edges: {st.edges_kept} kept of {st.edges_tried} tried, "
           f"{st.edges_per_second:.0f} edges/s, {st.checks / st.edges_tried:.1f} Eq. (1) tests "
           f"and {st.distance_queries / st.edges_tried:.1f} distance queries per edge")
