@@ -21,15 +21,16 @@ from dvc_pin import _malloc
 from dvc_pin.planning import parallel
 
 GLIBC = platform.system() == "Linux" and platform.libc_ver()[0] == "glibc"
+SIZES = (300_000, 50_000, 400_000, 20_000, 600_000)  # float64 elements of the arrays made and dropped
 
-_CHURN = """
+_CHURN = f"""
 import resource, sys
 import numpy as np
 from dvc_pin._malloc import keep_freed_memory
 applied = keep_freed_memory() if sys.argv[1] == "keep" else False
 start = resource.getrusage(resource.RUSAGE_SELF).ru_minflt
 for _ in range(60):
-    arrays = [np.ones(n) for n in (300_000, 50_000, 400_000, 20_000, 600_000)]
+    arrays = [np.ones(n) for n in {SIZES}]
     del arrays
 print(applied, resource.getrusage(resource.RUSAGE_SELF).ru_minflt - start)
 """
@@ -61,7 +62,7 @@ class _Churning:
     def check(self, q_a, q_b):
         start = resource.getrusage(resource.RUSAGE_SELF).ru_minflt
         for _ in range(20):
-            arrays = [np.ones(n) for n in (300_000, 50_000, 400_000, 20_000, 600_000)]
+            arrays = [np.ones(n) for n in SIZES]
             del arrays
         faults = resource.getrusage(resource.RUSAGE_SELF).ru_minflt - start
         return SimpleNamespace(collision_free=True, evaluations=faults, distance_queries=0, certificate=None)
@@ -73,7 +74,7 @@ def test_the_default_pool_sets_up_its_workers_with_it():
     pairs = np.array([[i, i + 1] for i in range(8)])
     on_pool, workers = parallel.certify_edges(_Churning(), vertices, pairs, None, progress=False, workers=2)
     assert workers == 2 and on_pool[:, 0].all()
-    # every worker churned at least four times: after the first, the memory is its own
+    # the eight checks are one chunk, run by one worker: after the first, the memory is its own
     assert np.median(on_pool[:, 1]) < 2_000
     for row in on_pool:
-        assert row[1] < 20 * 5 * 600_000 * 8 / 4096 / 10  # a tenth of faulting every array in
+        assert row[1] < 20 * len(SIZES) * max(SIZES) * 8 / 4096 / 10  # a tenth of faulting every array in
